@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(ddsrl VERSION 0.1.0 LANGUAGES CXX)
+
+# An optimized build unless the caller asks otherwise: ddsrl is a throughput tool.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(DDSRL_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DDSRL_NATIVE "Tune for the build machine's CPU (-march=native)" ON)
+option(DDSRL_BUILD_TESTS "Build the test suite" ON)
+
+# No fused multiply-add contraction: the environments must round like the numpy code they match.
+add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off)
+if(DDSRL_NATIVE AND NOT DDSRL_SANITIZE)
+  add_compile_options(-march=native)
+endif()
+if(DDSRL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SuiteSparse REQUIRED COMPONENTS cholmod klu)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps 2.9 REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+
+# Headers are included by their folder: #include "envs/cartpole.hpp".
+set(DDSRL_INCLUDE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_subdirectory(idl)
+add_subdirectory(envs)
+add_subdirectory(fleet)
+
+set(CMAKE_INTERPROCEDURAL_OPTIMIZATION_RELEASE ON)
+
+if(DDSRL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

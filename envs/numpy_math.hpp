@@ -1,0 +1,95 @@
+// Elementary functions exactly as Gymnasium's numpy evaluates them, so that the chaotic
+// classic-control environments track the reference traces bit for bit.
+//
+// pow2(x) is Python's x**2: CPython and numpy both call the C library's pow(), which is not
+// always the correctly rounded x*x (it can differ in the last bit).
+//
+// sin and cos are numpy's on an AVX-512 machine.
+// numpy 1.22+ evaluates float64 np.sin / np.cos with Intel's SVML, low-accuracy variant (up to
+// 4 ulp from the correctly rounded result), when the CPU has AVX-512. The reference traces of
+// the classic-control environments were taken that way, and CartPole and Acrobot are chaotic
+// enough that a 1-ulp difference in one step grows past 1e-5 within a few hundred steps.
+// These scalar functions reproduce that algorithm bit for bit (checked against numpy on
+// 45,000 arguments in [-1000, 1000] and on every step of the reference traces):
+//   cos: x + pi/2 = N pi + R with N = floor(|x| / pi) + 1/2, cos x = (-1)^N sin R;
+//   sin: x = N pi + R with N = rint(x / pi), sin x = (-1)^N sin R;
+// with a three-part Cody-Waite reduction and a degree-15 odd minimax polynomial for sin R,
+// evaluated with fused multiply-adds. Arguments beyond the algorithm's reduction range
+// (|x| > 2^23 pi for cos, > 2^24 for sin) fall back to the C library, which there differs from
+// numpy's Payne-Hanek path in the last bits; no environment reaches such angles.
+//
+// Use them only where the Gymnasium source calls numpy's sin/cos or **2; math.cos stays
+// std::cos.
+#pragma once
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+
+namespace ddsrl::envs::numpy_math {
+
+namespace detail {
+inline constexpr double kInvPi = 0x1.45f306dc9c883p-2;
+// pi = kPi1 + kPi2 + kPi3 to about 160 bits.
+inline constexpr double kPi1 = 0x1.921fb54442d18p+1;
+inline constexpr double kPi2 = 0x1.1a62633145c06p-53;
+inline constexpr double kPi3 = 0x1.c1cd129024e09p-106;
+
+inline double flip_sign_if(double v, std::uint64_t sign_bit) {
+  return std::bit_cast<double>(std::bit_cast<std::uint64_t>(v) ^ sign_bit);
+}
+}  // namespace detail
+
+// x**2 as Python computes it: the library pow(), called at run time (a compile-time exponent
+// of 2.0 would let the compiler turn it into x*x).
+inline double pow2(double x) {
+  static volatile double two = 2.0;
+  return std::pow(x, two);
+}
+
+inline double cos(double x) {
+  using namespace detail;
+  const double a = std::fabs(x);
+  if (a < 0x1p-27) return 1.0;
+  // k = floor(a / pi), from the exact product (SVML rounds a*invpi + 2^52 toward zero).
+  const double p = a * kInvPi;
+  double k = std::floor(p);
+  if (p == k && std::fma(a, kInvPi, -p) < 0.0) k -= 1.0;
+  if (k > 8388606.0) return std::cos(x);
+  const std::uint64_t odd = static_cast<std::uint64_t>(k) << 63;
+  const double n = k + 0.5;
+  double r = std::fma(n, kPi1, -a);  // r = n pi - a, so cos a = (-1)^k sin r
+  r = std::fma(kPi2, n, r);
+  const double r2 = r * r;
+  r = flip_sign_if(std::fma(kPi3, n, r), odd);
+  double y = std::fma(-0x1.9f0d60811aac8p-41, r2, 0x1.60e6857a2f220p-33);
+  y = std::fma(r2, y, -0x1.ae63546002231p-26);
+  y = std::fma(r2, y, 0x1.71de38030fea0p-19);
+  y = std::fma(r2, y, -0x1.a01a019a5b87bp-13);
+  y = std::fma(r2, y, 0x1.111111110a4a8p-7);
+  y = std::fma(r2, y, -0x1.55555555554a7p-3);
+  return std::fma(r * r2, y, r);
+}
+
+inline double sin(double x) {
+  using namespace detail;
+  if (x == 0.0) return x;
+  if (!(std::fabs(x) <= 0x1p24)) return std::sin(x);  // also NaN and infinities
+  constexpr double kShift = 0x1.8p52;  // adding it rounds to an integer
+  const double t = std::fma(x, kInvPi, kShift);
+  const std::uint64_t odd = std::bit_cast<std::uint64_t>(t) << 63;
+  const double n = t - kShift;
+  double r = std::fma(-n, kPi1, x);
+  r = std::fma(-kPi2, n, r);
+  const double r2 = r * r;
+  r = std::fma(-kPi3, n, r);
+  double y = std::fma(-0x1.9f1517e9f65f0p-41, r2, 0x1.60e6bee01d83ep-33);
+  y = std::fma(r2, y, -0x1.ae6355aaa4a53p-26);
+  y = std::fma(r2, y, 0x1.71de3806add1ap-19);
+  y = std::fma(r2, y, -0x1.a01a019a659ddp-13);
+  y = std::fma(r2, y, 0x1.111111110a573p-7);
+  y = std::fma(r2, y, -0x1.55555555554a8p-3);
+  return flip_sign_if(std::fma(r * r2, y, r), odd);
+}
+
+}  // namespace ddsrl::envs::numpy_math

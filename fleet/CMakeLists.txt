@@ -1,0 +1,14 @@
+# fleet: the `ddsrl` command and its subcommands. May use every other folder.
+add_library(ddsrl_fleet STATIC
+  env_commands.cpp
+  env_trace.cpp
+  env_bench.cpp
+  env_demo.cpp
+  demo_controllers.cpp)
+target_include_directories(ddsrl_fleet PUBLIC ${DDSRL_INCLUDE_ROOT})
+target_link_libraries(ddsrl_fleet PUBLIC ddsrl_envs CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+add_executable(ddsrl main.cpp)
+target_link_libraries(ddsrl PRIVATE ddsrl_fleet)
+# The binary sits at the top of the build tree: build/ddsrl.
+set_target_properties(ddsrl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

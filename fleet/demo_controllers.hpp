@@ -1,0 +1,27 @@
+// Simple controllers for the demo: classical feedback laws from the observation, no learning.
+// They show each environment is solvable, and give a return to hold learners against.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "envs/env.hpp"
+
+namespace ddsrl::fleet {
+
+// Writes the action for `obs` into `discrete` (a discrete space) or `continuous` (a box).
+struct Controller {
+  std::string name;
+  std::function<void(std::span<const float> obs, std::int64_t& discrete,
+                     std::vector<float>& continuous)>
+      act;
+};
+
+// The demo controller for `env` (which it may inspect, e.g. for a linearization), or a
+// zero/first action when none is known.
+Controller demo_controller(envs::Env& env);
+
+}  // namespace ddsrl::fleet
