@@ -17,6 +17,8 @@ option(DDSRL_BUILD_TESTS "Build the test suite" ON)
 
 # No fused multiply-add contraction: the environments must round like the numpy code they match.
 add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off)
+# GCC 12 reports false 'may be used uninitialized' inside Eigen's AVX-512 packet code.
+add_compile_options(-Wno-maybe-uninitialized)
 if(DDSRL_NATIVE AND NOT DDSRL_SANITIZE)
   add_compile_options(-march=native)
 endif()
@@ -40,8 +42,6 @@ set(DDSRL_INCLUDE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
 add_subdirectory(idl)
 add_subdirectory(envs)
 add_subdirectory(fleet)
-
-set(CMAKE_INTERPROCEDURAL_OPTIMIZATION_RELEASE ON)
 
 if(DDSRL_BUILD_TESTS)
   enable_testing()

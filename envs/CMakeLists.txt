@@ -9,6 +9,9 @@ add_library(ddsrl_envs STATIC
   acrobot.cpp
   mountain_car.cpp
   mountain_car_continuous.cpp
+  reaction_diffusion.cpp
+  cart_double_pole.cpp
+  lqr.cpp
   ode/klu_solver.cpp
   ode/cholmod_solver.cpp)
 target_include_directories(ddsrl_envs PUBLIC ${DDSRL_INCLUDE_ROOT})

@@ -48,17 +48,10 @@ Acrobot::Acrobot()
                        static_cast<float>(-MAX_VEL_2)},
                       {1.f, 1.f, 1.f, 1.f, static_cast<float>(MAX_VEL_1),
                        static_cast<float>(MAX_VEL_2)}),
-           Space::discrete(3), max_episode_steps}) {}
+           Space::discrete(3), max_episode_steps}, 4) {}
 
-void Acrobot::reset(std::uint64_t seed, std::span<float> obs) {
-  rng_.seed_with(seed);
-  reset(obs);
-}
-
-void Acrobot::reset(std::span<float> obs) {
-  for (int i = 0; i < 4; ++i) state_[i] = rng_.uniform(-0.1, 0.1);
-  elapsed_steps_ = 0;
-  observe(obs);
+void Acrobot::draw_initial_state(Rng& rng) {
+  for (int i = 0; i < 4; ++i) state_[i] = rng.uniform(-0.1, 0.1);
 }
 
 StepResult Acrobot::step(const Action& action, std::span<float> obs) {
@@ -85,10 +78,8 @@ bool Acrobot::terminal() const {
 
 std::vector<double> Acrobot::state() const { return {state_.data(), state_.data() + 4}; }
 
-void Acrobot::set_state(std::span<const double> s) {
-  check_state_size(s, 4);
+void Acrobot::assign_state(std::span<const double> s) {
   state_ = Eigen::Map<const State>(s.data());
-  elapsed_steps_ = 0;
 }
 
 void Acrobot::observe(std::span<float> obs) const {

@@ -14,7 +14,6 @@
 
 #include "envs/env.hpp"
 #include "envs/ode/rk4.hpp"
-#include "envs/random.hpp"
 
 namespace ddsrl::envs {
 
@@ -38,19 +37,17 @@ class Acrobot final : public Env {
 
   Acrobot();
 
-  void reset(std::uint64_t seed, std::span<float> obs) override;
-  void reset(std::span<float> obs) override;
   StepResult step(const Action& action, std::span<float> obs) override;
   std::vector<double> state() const override;
-  void set_state(std::span<const double> state) override;
   void observe(std::span<float> obs) const override;
 
  private:
+  void draw_initial_state(Rng& rng) override;
+  void assign_state(std::span<const double> state) override;
   bool terminal() const;
 
   State state_ = State::Zero();
   ode::Rk4<State> integrator_;
-  Rng rng_;
 };
 
 }  // namespace ddsrl::envs

@@ -18,17 +18,10 @@ CartPole::CartPole()
     : Env({kId,
            Space::box({-kXHigh, -kFloatMax, -kThetaHigh, -kFloatMax},
                       {kXHigh, kFloatMax, kThetaHigh, kFloatMax}),
-           Space::discrete(2), max_episode_steps}) {}
+           Space::discrete(2), max_episode_steps}, 4) {}
 
-void CartPole::reset(std::uint64_t seed, std::span<float> obs) {
-  rng_.seed_with(seed);
-  reset(obs);
-}
-
-void CartPole::reset(std::span<float> obs) {
-  for (int i = 0; i < 4; ++i) state_[i] = rng_.uniform(-0.05, 0.05);
-  elapsed_steps_ = 0;
-  observe(obs);
+void CartPole::draw_initial_state(Rng& rng) {
+  for (int i = 0; i < 4; ++i) state_[i] = rng.uniform(-0.05, 0.05);
 }
 
 StepResult CartPole::step(const Action& action, std::span<float> obs) {
@@ -59,10 +52,8 @@ StepResult CartPole::step(const Action& action, std::span<float> obs) {
 
 std::vector<double> CartPole::state() const { return {state_.data(), state_.data() + 4}; }
 
-void CartPole::set_state(std::span<const double> s) {
-  check_state_size(s, 4);
+void CartPole::assign_state(std::span<const double> s) {
   state_ = Eigen::Map<const State>(s.data());
-  elapsed_steps_ = 0;
 }
 
 void CartPole::observe(std::span<float> obs) const {

@@ -12,7 +12,6 @@
 
 #include "envs/env.hpp"
 #include "envs/ode/explicit_euler.hpp"
-#include "envs/random.hpp"
 
 namespace ddsrl::envs {
 
@@ -35,17 +34,15 @@ class CartPole final : public Env {
 
   CartPole();
 
-  void reset(std::uint64_t seed, std::span<float> obs) override;
-  void reset(std::span<float> obs) override;
   StepResult step(const Action& action, std::span<float> obs) override;
   std::vector<double> state() const override;
-  void set_state(std::span<const double> state) override;
   void observe(std::span<float> obs) const override;
 
  private:
+  void draw_initial_state(Rng& rng) override;
+  void assign_state(std::span<const double> state) override;
   State state_ = State::Zero();
   ode::ExplicitEuler<State> integrator_;
-  Rng rng_;
 };
 
 }  // namespace ddsrl::envs

@@ -50,7 +50,8 @@ void Env::check_box(const Action& action) const {
   }
 }
 
-void Env::check_state_size(std::span<const double> state, std::size_t expected) const {
+void Env::check_state(std::span<const double> state) const {
+  const std::size_t expected = state_size_;
   if (state.size() != expected) {
     throw EnvError(spec_.id + ": state has " + std::to_string(state.size()) +
                    " values, expected " + std::to_string(expected));

@@ -13,6 +13,8 @@
 #include <utility>
 #include <vector>
 
+#include "envs/random.hpp"
+
 namespace ddsrl::envs {
 
 // Every rejected input (unknown id, bad option, action out of range, NaN, wrong state size)
@@ -73,9 +75,16 @@ class Env {
 
   // Reseeds the environment's generator with `seed`, draws an initial state, zeroes the
   // elapsed-step count and writes the first observation into `obs` (size: observation dim).
-  virtual void reset(std::uint64_t seed, std::span<float> obs) = 0;
+  void reset(std::uint64_t seed, std::span<float> obs) {
+    rng_.seed_with(seed);
+    reset(obs);
+  }
   // Like reset(seed, obs) but continues the current random stream, as an auto-reset does.
-  virtual void reset(std::span<float> obs) = 0;
+  void reset(std::span<float> obs) {
+    draw_initial_state(rng_);
+    elapsed_steps_ = 0;
+    observe(obs);
+  }
 
   // Advances one control interval and writes the next observation into `obs`. Throws EnvError
   // on an invalid action (a discrete index out of range, a box action of the wrong length or
@@ -83,29 +92,44 @@ class Env {
   // terminated or truncated continues the dynamics; callers are expected to reset.
   virtual StepResult step(const Action& action, std::span<float> obs) = 0;
 
-  // The full internal state in double precision (layout documented per environment) and its
-  // inverse. set_state() zeroes the elapsed-step count and throws EnvError on a state of the
-  // wrong size or with non-finite values.
+  // The full internal state in double precision (layout documented per environment).
   virtual std::vector<double> state() const = 0;
-  virtual void set_state(std::span<const double> state) = 0;
+  // Replaces the state and zeroes the elapsed-step count. Throws EnvError, changing nothing,
+  // on a state of the wrong size or with non-finite values.
+  void set_state(std::span<const double> state) {
+    check_state(state);
+    assign_state(state);
+    elapsed_steps_ = 0;
+  }
   // Writes the current observation (what the last reset or step wrote) into `obs`.
   virtual void observe(std::span<float> obs) const = 0;
 
   int elapsed_steps() const { return elapsed_steps_; }
 
  protected:
-  explicit Env(EnvSpec spec) : spec_(std::move(spec)) {}
+  // `state_size` is the length of state() and of what set_state() accepts.
+  Env(EnvSpec spec, std::size_t state_size) : spec_(std::move(spec)), state_size_(state_size) {}
+
+  // Draws the task's initial state from `rng`.
+  virtual void draw_initial_state(Rng& rng) = 0;
+  // Takes a state already checked for size and finiteness.
+  virtual void assign_state(std::span<const double> state) = 0;
 
   // Shared checks, so every environment words its errors alike.
   void check_discrete(const Action& action) const;
   void check_box(const Action& action) const;
-  void check_state_size(std::span<const double> state, std::size_t expected) const;
 
   // Counts a step against the time limit; returns true when the limit is reached.
   bool tick() { return ++elapsed_steps_ >= spec_.max_episode_steps; }
 
   EnvSpec spec_;
   int elapsed_steps_ = 0;
+
+ private:
+  void check_state(std::span<const double> state) const;
+
+  std::size_t state_size_;
+  Rng rng_;
 };
 
 }  // namespace ddsrl::envs

@@ -9,17 +9,10 @@ MountainCar::MountainCar()
     : Env({kId,
            Space::box({static_cast<float>(min_position), static_cast<float>(-max_speed)},
                       {static_cast<float>(max_position), static_cast<float>(max_speed)}),
-           Space::discrete(3), max_episode_steps}) {}
+           Space::discrete(3), max_episode_steps}, 2) {}
 
-void MountainCar::reset(std::uint64_t seed, std::span<float> obs) {
-  rng_.seed_with(seed);
-  reset(obs);
-}
-
-void MountainCar::reset(std::span<float> obs) {
-  state_ << rng_.uniform(-0.6, -0.4), 0.0;
-  elapsed_steps_ = 0;
-  observe(obs);
+void MountainCar::draw_initial_state(Rng& rng) {
+  state_ << rng.uniform(-0.6, -0.4), 0.0;
 }
 
 StepResult MountainCar::step(const Action& action, std::span<float> obs) {
@@ -42,10 +35,8 @@ StepResult MountainCar::step(const Action& action, std::span<float> obs) {
 
 std::vector<double> MountainCar::state() const { return {state_[0], state_[1]}; }
 
-void MountainCar::set_state(std::span<const double> s) {
-  check_state_size(s, 2);
+void MountainCar::assign_state(std::span<const double> s) {
   state_ << s[0], s[1];
-  elapsed_steps_ = 0;
 }
 
 void MountainCar::observe(std::span<float> obs) const {

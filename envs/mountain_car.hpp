@@ -10,7 +10,6 @@
 #include <Eigen/Core>
 
 #include "envs/env.hpp"
-#include "envs/random.hpp"
 
 namespace ddsrl::envs {
 
@@ -28,16 +27,14 @@ class MountainCar final : public Env {
 
   MountainCar();
 
-  void reset(std::uint64_t seed, std::span<float> obs) override;
-  void reset(std::span<float> obs) override;
   StepResult step(const Action& action, std::span<float> obs) override;
   std::vector<double> state() const override;
-  void set_state(std::span<const double> state) override;
   void observe(std::span<float> obs) const override;
 
  private:
+  void draw_initial_state(Rng& rng) override;
+  void assign_state(std::span<const double> state) override;
   Eigen::Vector2d state_ = Eigen::Vector2d::Zero();
-  Rng rng_;
 };
 
 }  // namespace ddsrl::envs

@@ -22,17 +22,10 @@ MountainCarContinuous::MountainCarContinuous()
            Space::box({static_cast<float>(min_position), static_cast<float>(-max_speed)},
                       {static_cast<float>(max_position), static_cast<float>(max_speed)}),
            Space::box(1, static_cast<float>(min_action), static_cast<float>(max_action)),
-           max_episode_steps}) {}
+           max_episode_steps}, 2) {}
 
-void MountainCarContinuous::reset(std::uint64_t seed, std::span<float> obs) {
-  rng_.seed_with(seed);
-  reset(obs);
-}
-
-void MountainCarContinuous::reset(std::span<float> obs) {
-  state_ << rng_.uniform(-0.6, -0.4), 0.0;
-  elapsed_steps_ = 0;
-  observe(obs);
+void MountainCarContinuous::draw_initial_state(Rng& rng) {
+  state_ << rng.uniform(-0.6, -0.4), 0.0;
 }
 
 StepResult MountainCarContinuous::step(const Action& action, std::span<float> obs) {
@@ -60,10 +53,8 @@ StepResult MountainCarContinuous::step(const Action& action, std::span<float> ob
 
 std::vector<double> MountainCarContinuous::state() const { return {state_[0], state_[1]}; }
 
-void MountainCarContinuous::set_state(std::span<const double> s) {
-  check_state_size(s, 2);
+void MountainCarContinuous::assign_state(std::span<const double> s) {
   state_ << s[0], s[1];
-  elapsed_steps_ = 0;
 }
 
 void MountainCarContinuous::observe(std::span<float> obs) const {

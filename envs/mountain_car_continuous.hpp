@@ -12,7 +12,6 @@
 #include <Eigen/Core>
 
 #include "envs/env.hpp"
-#include "envs/random.hpp"
 
 namespace ddsrl::envs {
 
@@ -31,16 +30,14 @@ class MountainCarContinuous final : public Env {
 
   MountainCarContinuous();
 
-  void reset(std::uint64_t seed, std::span<float> obs) override;
-  void reset(std::span<float> obs) override;
   StepResult step(const Action& action, std::span<float> obs) override;
   std::vector<double> state() const override;
-  void set_state(std::span<const double> state) override;
   void observe(std::span<float> obs) const override;
 
  private:
+  void draw_initial_state(Rng& rng) override;
+  void assign_state(std::span<const double> state) override;
   Eigen::Vector2d state_ = Eigen::Vector2d::Zero();
-  Rng rng_;
 };
 
 }  // namespace ddsrl::envs

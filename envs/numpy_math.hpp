@@ -55,7 +55,7 @@ inline double cos(double x) {
   const double p = a * kInvPi;
   double k = std::floor(p);
   if (p == k && std::fma(a, kInvPi, -p) < 0.0) k -= 1.0;
-  if (k > 8388606.0) return std::cos(x);
+  if (!(k <= 8388606.0)) return std::cos(x);  // also NaN and infinities
   const std::uint64_t odd = static_cast<std::uint64_t>(k) << 63;
   const double n = k + 0.5;
   double r = std::fma(n, kPi1, -a);  // r = n pi - a, so cos a = (-1)^k sin r

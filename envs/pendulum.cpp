@@ -24,21 +24,14 @@ double angle_normalize(double x) { return python_mod(x + kPi, 2 * kPi) - kPi; }
 Pendulum::Pendulum(double g)
     : Env({kId, Space::box({-1.f, -1.f, -8.f}, {1.f, 1.f, 8.f}),
            Space::box(1, -static_cast<float>(max_torque), static_cast<float>(max_torque)),
-           max_episode_steps}),
+           max_episode_steps}, 2),
       g_(g) {
   if (!std::isfinite(g) || g < 0.0) throw EnvError(std::string(kId) + ": g must be finite and >= 0");
 }
 
-void Pendulum::reset(std::uint64_t seed, std::span<float> obs) {
-  rng_.seed_with(seed);
-  reset(obs);
-}
-
-void Pendulum::reset(std::span<float> obs) {
-  state_[0] = rng_.uniform(-kPi, kPi);
-  state_[1] = rng_.uniform(-1.0, 1.0);
-  elapsed_steps_ = 0;
-  observe(obs);
+void Pendulum::draw_initial_state(Rng& rng) {
+  state_[0] = rng.uniform(-kPi, kPi);
+  state_[1] = rng.uniform(-1.0, 1.0);
 }
 
 StepResult Pendulum::step(const Action& action, std::span<float> obs) {
@@ -65,10 +58,8 @@ StepResult Pendulum::step(const Action& action, std::span<float> obs) {
 
 std::vector<double> Pendulum::state() const { return {state_[0], state_[1]}; }
 
-void Pendulum::set_state(std::span<const double> s) {
-  check_state_size(s, 2);
+void Pendulum::assign_state(std::span<const double> s) {
   state_ << s[0], s[1];
-  elapsed_steps_ = 0;
 }
 
 void Pendulum::observe(std::span<float> obs) const {

@@ -11,7 +11,6 @@
 #include <Eigen/Core>
 
 #include "envs/env.hpp"
-#include "envs/random.hpp"
 
 namespace ddsrl::envs {
 
@@ -29,17 +28,15 @@ class Pendulum final : public Env {
   // `g` is Gymnasium's constructor argument (gravity, default 10).
   explicit Pendulum(double g = default_g);
 
-  void reset(std::uint64_t seed, std::span<float> obs) override;
-  void reset(std::span<float> obs) override;
   StepResult step(const Action& action, std::span<float> obs) override;
   std::vector<double> state() const override;
-  void set_state(std::span<const double> state) override;
   void observe(std::span<float> obs) const override;
 
  private:
+  void draw_initial_state(Rng& rng) override;
+  void assign_state(std::span<const double> state) override;
   double g_;
   Eigen::Vector2d state_ = Eigen::Vector2d::Zero();
-  Rng rng_;
 };
 
 }  // namespace ddsrl::envs

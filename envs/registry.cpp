@@ -3,10 +3,12 @@
 #include <functional>
 
 #include "envs/acrobot.hpp"
+#include "envs/cart_double_pole.hpp"
 #include "envs/cartpole.hpp"
 #include "envs/mountain_car.hpp"
 #include "envs/mountain_car_continuous.hpp"
 #include "envs/pendulum.hpp"
+#include "envs/reaction_diffusion.hpp"
 
 namespace ddsrl::envs {
 namespace {
@@ -49,6 +51,44 @@ const std::vector<Entry>& entries() {
       entry<MountainCarContinuous>(
           "mountain car with a continuous force; Box(1); Gymnasium classic control",
           no_options<MountainCarContinuous>()),
+      entry<ReactionDiffusion>(
+          "stabilize an unstable reaction-diffusion PDE (stiff, implicit); Box(M) actuators",
+          [](EnvOptions& o) {
+            ReactionDiffusion::Config c;
+            c.n = o.integer("n", c.n, 2, 1 << 20);
+            c.actuators = o.integer("actuators", c.actuators, 1, 1 << 20);
+            c.sensors = o.integer("sensors", c.sensors, 1, 1 << 20);
+            c.nu = o.number("nu", c.nu, 1e-9, 1e9);
+            c.lambda = o.number("lambda", c.lambda, -1e9, 1e9);
+            c.alpha = o.number("alpha", c.alpha, 0.0, 1e9);
+            c.max_action = o.number("max_action", c.max_action, 1e-9, 1e9);
+            c.dt = o.number("dt", c.dt, 1e-9, 1e3);
+            c.substeps = o.integer("substeps", c.substeps, 1, 1 << 20);
+            c.cubic = o.flag("cubic", c.cubic);
+            c.scheme = o.choice("scheme", "backward_euler", {"backward_euler", "crank_nicolson"}) ==
+                               "crank_nicolson"
+                           ? ReactionDiffusion::Scheme::kCrankNicolson
+                           : ReactionDiffusion::Scheme::kBackwardEuler;
+            c.max_episode_steps = o.integer("max_episode_steps", c.max_episode_steps, 1, 1 << 30);
+            ReactionDiffusion probe(c);  // validates the combination now, not at first use
+            return [c] { return std::make_unique<ReactionDiffusion>(c); };
+          }),
+      entry<CartDoublePole>(
+          "balance a double inverted pendulum on a cart (Lagrangian dynamics); Box(1) force",
+          [](EnvOptions& o) {
+            CartDoublePole::Config c;
+            c.cart_friction = o.number("cart_friction", c.cart_friction, 0.0, 1e6);
+            c.joint_friction = o.number("joint_friction", c.joint_friction, 0.0, 1e6);
+            c.max_force = o.number("max_force", c.max_force, 1e-9, 1e9);
+            c.dt = o.number("dt", c.dt, 1e-9, 10.0);
+            c.integrator = o.choice("integrator", "dopri", {"dopri", "rk4"}) == "rk4"
+                               ? CartDoublePole::Integrator::kRk4
+                               : CartDoublePole::Integrator::kDormandPrince;
+            c.rtol = o.number("rtol", c.rtol, 1e-15, 1.0);
+            c.atol = o.number("atol", c.atol, 1e-15, 1.0);
+            c.max_episode_steps = o.integer("max_episode_steps", c.max_episode_steps, 1, 1 << 30);
+            return [c] { return std::make_unique<CartDoublePole>(c); };
+          }),
   };
   return table;
 }

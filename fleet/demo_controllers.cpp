@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
+
+#include "envs/lqr.hpp"
 
 namespace ddsrl::fleet {
 namespace {
@@ -40,7 +43,7 @@ Controller demo_controller(envs::Env& env) {
   if (id == "Acrobot-v1") {
     // Pump energy: torque along the second joint's motion relative to the first link's swing.
     return discrete("energy pumping", [](std::span<const float> o) -> std::int64_t {
-      return o[4] >= 0.0f ? 2 : 0;
+      return o[5] >= 0.0f ? 2 : 0;
     });
   }
   if (id == "MountainCar-v0") {
@@ -51,6 +54,24 @@ Controller demo_controller(envs::Env& env) {
   if (id == "MountainCarContinuous-v0") {
     return continuous("push along velocity",
                       [](std::span<const float> o) { return o[1] >= 0.0f ? 1.0f : -1.0f; });
+  }
+  if (id == "ReactionDiffusion-v0" || id == "CartDoublePole-v0") {
+    // LQR on the full state, linearized around zero; costs as in the reward (the PDE) or a
+    // standard weighting of position, angles and rates (the double pendulum).
+    const auto n = static_cast<Eigen::Index>(env.state().size());
+    const auto m = static_cast<Eigen::Index>(env.spec().action_space.flat_size());
+    envs::LqrProblem problem;
+    if (id == "ReactionDiffusion-v0") {
+      problem.q = Eigen::MatrixXd::Identity(n, n) / static_cast<double>(n + 1);
+      problem.r = 0.01 * Eigen::MatrixXd::Identity(m, m);
+    } else {
+      problem.q = Eigen::VectorXd((Eigen::VectorXd(6) << 1, 10, 10, 0.1, 0.1, 0.1).finished()).asDiagonal();
+      problem.r = 0.01 * Eigen::MatrixXd::Identity(m, m);
+    }
+    auto lqr = std::make_shared<envs::LqrController>(env, problem);
+    return {"LQR (full state)", [lqr, &env](std::span<const float>, std::int64_t&, std::vector<float>& c) {
+              lqr->act(env, c);
+            }};
   }
   const envs::Space& a = env.spec().action_space;
   if (a.is_discrete()) return discrete("first action", [](std::span<const float>) { return 0; });

@@ -20,8 +20,8 @@ struct Controller {
       act;
 };
 
-// The demo controller for `env` (which it may inspect, e.g. for a linearization), or a
-// zero/first action when none is known.
+// The demo controller for `env` (which it may inspect and linearize; the controller keeps a
+// reference, so `env` must outlive it), or a zero/first action when none is known.
 Controller demo_controller(envs::Env& env);
 
 }  // namespace ddsrl::fleet

@@ -1,1 +1,40 @@
+# Unit, property and command-line tests, run by ctest. Each test binary is one folder's tests.
+find_package(GTest 1.12 REQUIRED)
+include(GoogleTest)
 
+# ddsrl_test(NAME SOURCES file... LIBS target...): one GoogleTest binary, its cases in ctest.
+function(ddsrl_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${DDSRL_INCLUDE_ROOT})
+  # Discovery runs the binary at build time; give slow machines room.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+ddsrl_test(integrators_test SOURCES envs/integrators_test.cpp LIBS ddsrl_envs)
+ddsrl_test(numpy_math_test SOURCES envs/numpy_math_test.cpp LIBS ddsrl_envs)
+ddsrl_test(classic_control_test SOURCES envs/classic_control_test.cpp LIBS ddsrl_envs)
+ddsrl_test(pde_and_double_pole_test
+           SOURCES envs/reaction_diffusion_test.cpp envs/cart_double_pole_test.cpp LIBS ddsrl_envs)
+ddsrl_test(vector_env_test SOURCES envs/vector_env_test.cpp LIBS ddsrl_envs)
+# The test replaces the global operator new/delete with malloc/free to count allocations;
+# GCC 12 flags the pairing as mismatched although it is the standard replacement.
+target_compile_options(vector_env_test PRIVATE -Wno-mismatched-new-delete)
+ddsrl_test(registry_test SOURCES envs/registry_test.cpp LIBS ddsrl_envs)
+ddsrl_test(env_trace_test SOURCES fleet/env_trace_test.cpp LIBS ddsrl_fleet)
+ddsrl_test(idl_test SOURCES idl/idl_test.cpp LIBS ddsrl_idl)
+
+# The Gymnasium reference traces, through the real binary and the checker shipped beside them.
+set(DDSRL_REFERENCE_DIR "${PROJECT_SOURCE_DIR}/../shared/reference" CACHE PATH
+    "Folder with gymnasium-traces.jsonl and check_traces.py")
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME gymnasium_reference_traces
+         COMMAND ${Python3_EXECUTABLE} ${DDSRL_REFERENCE_DIR}/check_traces.py
+                 ${DDSRL_REFERENCE_DIR}/gymnasium-traces.jsonl -- $<TARGET_FILE:ddsrl> env trace)
+set_tests_properties(gymnasium_reference_traces PROPERTIES TIMEOUT 600)
+
+# The command line: exit codes and messages a user sees.
+add_test(NAME cli_errors
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_errors_test.py $<TARGET_FILE:ddsrl>)
+set_tests_properties(cli_errors PROPERTIES TIMEOUT 120)

@@ -36,8 +36,10 @@ class CholmodSolver final : public SparseSolver {
   bool factorize(const SparseMatrix& a) override {
     if (factor_ == nullptr) throw std::runtime_error("cholmod: factorize before analyze");
     cholmod_sparse view = view_of(a);
-    factorized_ = cholmod_factorize(&view, factor_, &common_) &&
-                  common_.status == CHOLMOD_OK;
+    // A matrix that is not positive definite still "succeeds" with a warning status and a
+    // partial factor (minor < n): treat both as failure.
+    factorized_ = cholmod_factorize(&view, factor_, &common_) && common_.status == CHOLMOD_OK &&
+                  factor_->minor == factor_->n && positive_pivots();
     return factorized_;
   }
 
@@ -61,6 +63,19 @@ class CholmodSolver final : public SparseSolver {
   std::string name() const override { return "cholmod"; }
 
  private:
+  // CHOLMOD's simplicial LDL' (its default for sparse, banded matrices, and about twice as
+  // fast as LL' here) succeeds on indefinite matrices too. D is the first entry of each column
+  // of L; all of it positive means the matrix was positive definite.
+  bool positive_pivots() const {
+    if (factor_->is_super || factor_->is_ll) return true;  // LL' already checked definiteness
+    const int* p = static_cast<const int*>(factor_->p);
+    const double* x = static_cast<const double*>(factor_->x);
+    for (size_t j = 0; j < factor_->n; ++j) {
+      if (!(x[p[j]] > 0.0)) return false;
+    }
+    return true;
+  }
+
   // A CHOLMOD header over Eigen's arrays; stype 1 reads the upper triangle only.
   static cholmod_sparse view_of(const SparseMatrix& a) {
     cholmod_sparse s{};

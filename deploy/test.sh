@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# The whole test suite: set up, build, and run every test with ctest (2 at a time, as many as
+# the machine has cores). Extra arguments go to ctest, e.g. deploy/test.sh -R Integrators
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="${DDSRL_BUILD_DIR:-$root/build}"
+"$root/deploy/build.sh"
+exec ctest --test-dir "$build" --output-on-failure -j "$(nproc)" "$@"

@@ -1,0 +1,48 @@
+#!/usr/bin/env python3
+"""The ddsrl command line as a user meets it: exit codes and messages for bad input."""
+import json
+import subprocess
+import sys
+
+ddsrl = sys.argv[1]
+failures = []
+
+
+def run(args, stdin=""):
+    return subprocess.run([ddsrl] + args, input=stdin, capture_output=True, text=True, timeout=60)
+
+
+def expect(cond, what):
+    if not cond:
+        failures.append(what)
+
+
+r = run(["env", "bench", "--env", "NoSuch-v0", "--seconds", "0.01"])
+expect(r.returncode != 0, "bench with an unknown id exits non-zero")
+expect("CartPole-v1" in r.stderr, f"the unknown-id error lists the valid ids: {r.stderr!r}")
+
+r = run(["env", "bench", "--env", "ReactionDiffusion-v0", "--set", "n=-5", "--seconds", "0.01"])
+expect(r.returncode != 0 and "n=-5" in r.stderr, f"a bad option is named: {r.stderr!r}")
+
+r = run(["env", "bench", "--envs", "0"])
+expect(r.returncode != 0, "--envs 0 is refused")
+
+r = run(["env", "trace"], stdin='{"env": "CartPole-v1", "state": [0,0,0,0], "actions": [5]}\n')
+expect(r.returncode != 0, "trace exits non-zero on a bad line")
+expect("line 1" in r.stderr, f"trace names the line: {r.stderr!r}")
+
+r = run(["env", "bench", "--env", "CartPole-v1", "--envs", "4", "--seconds", "0.05", "--repeats", "1", "--json"])
+expect(r.returncode == 0, f"bench runs: {r.stderr!r}")
+last = json.loads(r.stdout.strip().splitlines()[-1])
+expect(last["env"] == "CartPole-v1" and last["steps_per_second"] > 0, f"bench --json: {last}")
+
+r = run(["env", "list"])
+expect(r.returncode == 0 and "ReactionDiffusion-v0" in r.stdout, "env list")
+
+r = run(["no-such-command"])
+expect(r.returncode != 0, "an unknown subcommand exits non-zero")
+
+for f in failures:
+    print("FAILED:", f)
+print("cli checks failed" if failures else "cli checks passed")
+sys.exit(1 if failures else 0)
