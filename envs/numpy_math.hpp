@@ -40,10 +40,22 @@ inline double flip_sign_if(double v, std::uint64_t sign_bit) {
 }
 }  // namespace detail
 
-// x**2 as Python computes it: the library pow(), called at run time (a compile-time exponent
-// of 2.0 would let the compiler turn it into x*x).
+// x**2 as Python computes it: the C library's pow(x, 2), bit for bit, mostly without calling
+// it. glibc's pow is accurate to 0.52 ulp; x*x = p + e exactly (e from a fused multiply-add),
+// so when the exact square lies within 0.45 ulp of p = fl(x*x), every other double is more
+// than 0.52 ulp away and pow must return p. Only the rest (about one square in ten, and
+// powers of two, zeros, subnormals and non-finite values) pays for the library call.
 inline double pow2(double x) {
-  static volatile double two = 2.0;
+  const double p = x * x;
+  const std::uint64_t bits = std::bit_cast<std::uint64_t>(p);
+  const std::uint64_t exponent = bits & 0x7ff0000000000000ULL;
+  const bool ordinary = exponent > 0x0010000000000000ULL && exponent < 0x7fe0000000000000ULL &&
+                        (bits & 0x000fffffffffffffULL) != 0;  // not a power of two
+  if (ordinary) {
+    const double ulp = std::bit_cast<double>(exponent) * 0x1p-52;
+    if (std::fabs(std::fma(x, x, -p)) < 0.45 * ulp) return p;
+  }
+  static volatile double two = 2.0;  // a constant 2.0 would let the compiler emit x*x
   return std::pow(x, two);
 }
 

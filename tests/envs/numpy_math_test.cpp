@@ -70,6 +70,28 @@ TEST(NumpyMath, Pow2IsTheLibraryPowNotTheProduct) {
   EXPECT_EQ(x * x, 0x1.87fffffddaeb0p+1);
 }
 
+TEST(NumpyMath, Pow2AgreesWithTheLibraryPowEverywhere) {
+  // The fast path may only answer where pow would have answered the same.
+  static volatile double two = 2.0;
+  std::uint64_t state = 12345;
+  auto next = [&state] {
+    state ^= state << 13, state ^= state >> 7, state ^= state << 17;
+    return state;
+  };
+  long differences = 0, checked = 0;
+  for (double scale : {1e-3, 0.1, 1.0, 3.0, 100.0, 1e10}) {
+    for (int i = 0; i < 300000; ++i) {
+      const double x = scale * (static_cast<double>(next() >> 11) * 0x1p-53 - 0.5);
+      differences += nm::pow2(x) != std::pow(x, two);
+      ++checked;
+    }
+  }
+  for (double x : {0.0, -0.0, 1.0, 2.0, 0.5, 1e-160, 1e160, 1e-310, double(INFINITY), -double(INFINITY)}) {
+    EXPECT_EQ(nm::pow2(x), std::pow(x, two)) << x;
+  }
+  EXPECT_EQ(differences, 0) << "of " << checked;
+}
+
 TEST(NumpyMath, SpecialValues) {
   EXPECT_TRUE(std::isnan(nm::sin(NAN)));
   EXPECT_TRUE(std::isnan(nm::cos(NAN)));
