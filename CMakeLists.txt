@@ -40,7 +40,10 @@ find_package(yaml-cpp REQUIRED)
 set(DDSRL_INCLUDE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_subdirectory(idl)
+add_subdirectory(core)
 add_subdirectory(envs)
+add_subdirectory(actor)
+add_subdirectory(learner)
 add_subdirectory(fleet)
 
 if(DDSRL_BUILD_TESTS)

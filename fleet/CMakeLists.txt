@@ -4,9 +4,11 @@ add_library(ddsrl_fleet STATIC
   env_trace.cpp
   env_bench.cpp
   env_demo.cpp
-  demo_controllers.cpp)
+  demo_controllers.cpp
+  train_command.cpp)
 target_include_directories(ddsrl_fleet PUBLIC ${DDSRL_INCLUDE_ROOT})
-target_link_libraries(ddsrl_fleet PUBLIC ddsrl_envs CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(ddsrl_fleet PUBLIC ddsrl_envs ddsrl_core ddsrl_actor ddsrl_learner CLI11::CLI11
+                      nlohmann_json::nlohmann_json)
 
 add_executable(ddsrl main.cpp)
 target_link_libraries(ddsrl PRIVATE ddsrl_fleet)

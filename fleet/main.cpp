@@ -3,12 +3,14 @@
 #include <iostream>
 
 #include "fleet/env_commands.hpp"
+#include "fleet/train_command.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"ddsrl: distributed reinforcement learning over DDS"};
   app.require_subcommand(1);
   int exit_code = 0;
   ddsrl::fleet::add_env_commands(app, exit_code);
+  ddsrl::fleet::add_train_commands(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

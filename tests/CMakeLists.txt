@@ -24,6 +24,9 @@ target_compile_options(vector_env_test PRIVATE -Wno-mismatched-new-delete)
 ddsrl_test(registry_test SOURCES envs/registry_test.cpp LIBS ddsrl_envs)
 ddsrl_test(env_trace_test SOURCES fleet/env_trace_test.cpp LIBS ddsrl_fleet)
 ddsrl_test(idl_test SOURCES idl/idl_test.cpp LIBS ddsrl_idl)
+ddsrl_test(nn_test SOURCES core/nn_test.cpp LIBS ddsrl_core)
+ddsrl_test(config_test SOURCES core/config_test.cpp LIBS ddsrl_core)
+ddsrl_test(gae_test SOURCES learner/gae_test.cpp LIBS ddsrl_learner)
 
 # The Gymnasium reference traces, through the real binary and the checker shipped beside them.
 set(DDSRL_REFERENCE_DIR "${PROJECT_SOURCE_DIR}/../shared/reference" CACHE PATH
@@ -38,3 +41,14 @@ set_tests_properties(gymnasium_reference_traces PROPERTIES TIMEOUT 600)
 add_test(NAME cli_errors
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_errors_test.py $<TARGET_FILE:ddsrl>)
 set_tests_properties(cli_errors PROPERTIES TIMEOUT 120)
+
+# Learning in one process: the fast rows of the learning-target table, on a fixed seed, each
+# well under a minute on 2 cores.
+add_test(NAME learning_cartpole_ppo
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
+                 ${PROJECT_SOURCE_DIR}/deploy/configs/cartpole_ppo.yaml 2 475)
+set_tests_properties(learning_cartpole_ppo PROPERTIES TIMEOUT 120)
+add_test(NAME learning_pendulum_ppo
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
+                 ${PROJECT_SOURCE_DIR}/deploy/configs/pendulum_ppo.yaml 2 -250)
+set_tests_properties(learning_pendulum_ppo PROPERTIES TIMEOUT 120)

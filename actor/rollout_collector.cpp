@@ -1,0 +1,77 @@
+#include "actor/rollout_collector.hpp"
+
+#include <stdexcept>
+
+namespace ddsrl::actor {
+
+RolloutCollector::RolloutCollector(envs::VectorEnv& env, core::ActorCritic& policy, int steps,
+                                   std::uint64_t seed)
+    : env_(env), policy_(policy), steps_(steps), rng_(seed) {
+  if (steps < 1) throw std::invalid_argument("a rollout needs at least one step");
+  if (env.obs_dim() != policy.spec().obs_dim ||
+      env.spec().action_space.is_discrete() != policy.spec().discrete) {
+    throw std::invalid_argument("policy does not fit environment " + env.spec().id);
+  }
+  env_.reset(seed);
+}
+
+void RolloutCollector::collect(core::Rollout& out) {
+  const int k = env_.size(), d = env_.obs_dim();
+  const bool discrete = policy_.spec().discrete;
+  const int a_dim = policy_.spec().action_dim;
+  out.steps = steps_;
+  out.envs = k;
+  const int n = steps_ * k;
+  out.obs.resize(d, n);
+  out.log_prob.resize(n);
+  out.value.resize(n);
+  out.reward.resize(n);
+  out.final_value.setZero(n);
+  out.terminated.assign(n, 0);
+  out.truncated.assign(n, 0);
+  if (discrete) {
+    out.discrete_actions.resize(n);
+  } else {
+    out.continuous_actions.resize(a_dim, n);
+  }
+
+  using ConstMap = Eigen::Map<const Eigen::MatrixXf>;
+  for (int t = 0; t < steps_; ++t) {
+    const ConstMap obs(env_.obs().data(), d, k);
+    out.obs.middleCols(t * k, k) = obs;
+    policy_.act(obs, rng_, false, discrete_, continuous_, log_prob_, value_);
+    out.log_prob.segment(t * k, k) = log_prob_;
+    out.value.segment(t * k, k) = value_;
+    if (discrete) {
+      std::copy(discrete_.begin(), discrete_.end(), out.discrete_actions.begin() + t * k);
+      env_.step(std::span<const std::int32_t>(discrete_.data(), discrete_.size()));
+    } else {
+      out.continuous_actions.middleCols(t * k, k) = continuous_;
+      env_.step(std::span<const float>(continuous_.data(), static_cast<std::size_t>(continuous_.size())));
+    }
+    int truncated = 0;
+    for (int i = 0; i < k; ++i) {
+      const int col = t * k + i;
+      out.reward[col] = env_.rewards()[i];
+      out.terminated[col] = env_.terminated()[i];
+      out.truncated[col] = env_.truncated()[i] && !env_.terminated()[i];
+      truncated += out.truncated[col];
+      if (env_.done(i)) {
+        ++episodes_;
+        recent_returns_.push_back(env_.episode_return()[i]);
+        if (recent_returns_.size() > 100) recent_returns_.pop_front();
+      }
+    }
+    if (truncated > 0) {  // bootstrap values of the true final observations
+      final_obs_ = ConstMap(env_.final_obs().data(), d, k);
+      policy_.value(final_obs_, final_value_);
+      for (int i = 0; i < k; ++i) {
+        if (out.truncated[t * k + i]) out.final_value[t * k + i] = final_value_[i];
+      }
+    }
+    env_steps_ += k;
+  }
+  policy_.value(ConstMap(env_.obs().data(), d, k), out.last_value);
+}
+
+}  // namespace ddsrl::actor

@@ -1,0 +1,9 @@
+# core: what several roles share: neural networks (core/nn), the actor-critic policy, the
+# rollout type, config reading.
+add_library(ddsrl_core STATIC
+  nn/mlp.cpp
+  nn/optimizer.cpp
+  policy.cpp
+  config.cpp)
+target_include_directories(ddsrl_core PUBLIC ${DDSRL_INCLUDE_ROOT})
+target_link_libraries(ddsrl_core PUBLIC Eigen3::Eigen yaml-cpp)

@@ -1,0 +1,173 @@
+#include "core/config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace ddsrl::core {
+
+ConfigNode::ConfigNode(std::shared_ptr<const std::string> file, YAML::Node node, std::string prefix)
+    : file_(std::move(file)), node_(std::move(node)), prefix_(std::move(prefix)) {}
+
+ConfigNode ConfigNode::load_string(const std::string& text, const std::string& name) {
+  auto file = std::make_shared<const std::string>(name);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(name + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+  if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  if (!root.IsMap()) throw ConfigError(name + ": the config must be a YAML mapping of keys to values");
+  return ConfigNode(file, root, "");
+}
+
+ConfigNode ConfigNode::load_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot be read");
+  std::stringstream text;
+  text << in.rdbuf();
+  return load_string(text.str(), path);
+}
+
+void ConfigNode::apply_overrides(const std::vector<std::string>& items) {
+  for (const std::string& item : items) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0) throw ConfigError("--set " + item + ": expected key=value");
+    std::vector<std::string> path;
+    std::stringstream keys(item.substr(0, eq));
+    for (std::string part; std::getline(keys, part, '.');) path.push_back(part);
+    YAML::Node value;
+    try {
+      value = YAML::Load(item.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      throw ConfigError("--set " + item + ": " + e.msg);
+    }
+    YAML::Node at = node_;
+    for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+      if (!at[path[i]] || !at[path[i]].IsMap()) at[path[i]] = YAML::Node(YAML::NodeType::Map);
+      at.reset(at[path[i]]);
+    }
+    at[path.back()] = value;
+  }
+}
+
+std::string ConfigNode::where(const YAML::Node& at) const {
+  const YAML::Mark mark = at.Mark();
+  return *file_ + (mark.line >= 0 ? ":" + std::to_string(mark.line + 1) : std::string(" (--set)"));
+}
+
+void ConfigNode::fail(const std::string& key, const YAML::Node& at, const std::string& why) const {
+  throw ConfigError(where(at) + ": " + prefix_ + key + ": " + why);
+}
+
+bool ConfigNode::has(const std::string& key) const { return static_cast<bool>(node_[key]); }
+
+YAML::Node ConfigNode::lookup(const std::string& key) {
+  known_.insert(key);
+  return node_[key];
+}
+
+double ConfigNode::number(const std::string& key, double fallback, double min, double max) {
+  const YAML::Node n = lookup(key);
+  if (!n) return fallback;
+  double v = 0;
+  if (!n.IsScalar() || !YAML::convert<double>::decode(n, v) || !std::isfinite(v)) {
+    fail(key, n, "expected a number");
+  }
+  if (v < min || v > max) {
+    std::ostringstream why;
+    why << v << " is out of range [" << min << ", " << max << "]";
+    fail(key, n, why.str());
+  }
+  return v;
+}
+
+long ConfigNode::integer(const std::string& key, long fallback, long min, long max) {
+  const YAML::Node n = lookup(key);
+  if (!n) return fallback;
+  long v = 0;
+  if (!n.IsScalar() || !YAML::convert<long>::decode(n, v)) fail(key, n, "expected an integer");
+  if (v < min || v > max) {
+    fail(key, n, std::to_string(v) + " is out of range [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+  }
+  return v;
+}
+
+bool ConfigNode::flag(const std::string& key, bool fallback) {
+  const YAML::Node n = lookup(key);
+  if (!n) return fallback;
+  bool v = false;
+  if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v)) fail(key, n, "expected true or false");
+  return v;
+}
+
+std::string ConfigNode::text(const std::string& key, const std::string& fallback) {
+  const YAML::Node n = lookup(key);
+  if (!n) return fallback;
+  if (!n.IsScalar()) fail(key, n, "expected a string");
+  return n.Scalar();
+}
+
+std::string ConfigNode::required_text(const std::string& key) {
+  const YAML::Node n = lookup(key);
+  if (!n) throw ConfigError(*file_ + ": " + prefix_ + key + ": required");
+  return text(key, "");
+}
+
+std::string ConfigNode::choice(const std::string& key, const std::string& fallback,
+                               const std::vector<std::string>& choices) {
+  const std::string v = text(key, fallback);
+  std::string valid;
+  for (const std::string& c : choices) {
+    if (v == c) return v;
+    valid += (valid.empty() ? "" : ", ") + c;
+  }
+  fail(key, lookup(key), "'" + v + "' is not one of: " + valid);
+}
+
+std::vector<long> ConfigNode::integers(const std::string& key, const std::vector<long>& fallback, long min, long max) {
+  const YAML::Node n = lookup(key);
+  if (!n) return fallback;
+  if (!n.IsSequence()) fail(key, n, "expected a list of integers");
+  std::vector<long> out;
+  for (const YAML::Node& item : n) {
+    long v = 0;
+    if (!item.IsScalar() || !YAML::convert<long>::decode(item, v)) fail(key, item, "expected a list of integers");
+    if (v < min || v > max) fail(key, item, std::to_string(v) + " is out of range");
+    out.push_back(v);
+  }
+  return out;
+}
+
+ConfigNode& ConfigNode::child(const std::string& key) {
+  YAML::Node n = lookup(key);
+  if (n && !n.IsMap()) fail(key, n, "expected a mapping of keys to values");
+  children_.push_back(ConfigNode(file_, n ? n : YAML::Node(YAML::NodeType::Map), prefix_ + key + "."));
+  return children_.back();
+}
+
+std::vector<std::pair<std::string, std::string>> ConfigNode::string_map(const std::string& key) {
+  YAML::Node n = lookup(key);
+  std::vector<std::pair<std::string, std::string>> out;
+  if (!n) return out;
+  if (!n.IsMap()) fail(key, n, "expected a mapping of keys to values");
+  for (const auto& kv : n) {
+    if (!kv.second.IsScalar()) fail(key + "." + kv.first.as<std::string>(), kv.second, "expected a scalar");
+    out.emplace_back(kv.first.as<std::string>(), kv.second.Scalar());
+  }
+  return out;
+}
+
+void ConfigNode::expect_all_used() const {
+  for (const auto& kv : node_) {
+    const std::string key = kv.first.as<std::string>();
+    if (known_.count(key) != 0) continue;
+    std::string valid;
+    for (const std::string& k : known_) valid += (valid.empty() ? "" : ", ") + k;
+    throw ConfigError(where(kv.first) + ": " + prefix_ + key + ": unknown key (valid here: " + valid + ")");
+  }
+  for (const ConfigNode& c : children_) c.expect_all_used();
+}
+
+}  // namespace ddsrl::core

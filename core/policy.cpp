@@ -1,0 +1,142 @@
+#include "core/policy.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <istream>
+#include <ostream>
+#include <stdexcept>
+
+#include "core/nn/distributions.hpp"
+
+namespace ddsrl::core {
+namespace {
+
+nn::MlpSpec mlp_spec(const PolicySpec& s, int out) {
+  nn::MlpSpec m;
+  m.sizes.push_back(s.obs_dim);
+  for (int h : s.hidden) m.sizes.push_back(h);
+  m.sizes.push_back(out);
+  m.hidden = s.activation;
+  return m;
+}
+
+std::vector<double> gains(std::size_t hidden_layers, double last) {
+  std::vector<double> g(hidden_layers, std::sqrt(2.0));
+  g.push_back(last);
+  return g;
+}
+
+const PolicySpec& checked(const PolicySpec& s) {
+  if (s.obs_dim < 1 || s.action_dim < 1) throw std::invalid_argument("policy needs obs and action sizes");
+  return s;
+}
+
+}  // namespace
+
+ActorCritic::ActorCritic(PolicySpec spec, std::uint64_t seed)
+    : spec_(std::move(checked(spec))),
+      pi_(mlp_spec(spec_, spec_.action_dim)),
+      vf_(mlp_spec(spec_, 1)),
+      log_std_(Vector::Constant(spec_.discrete ? 0 : spec_.action_dim, spec_.init_log_std)) {
+  std::mt19937_64 rng(seed);
+  pi_.init_orthogonal(rng, gains(spec_.hidden.size(), 0.01));
+  vf_.init_orthogonal(rng, gains(spec_.hidden.size(), 1.0));
+}
+
+void ActorCritic::act(const Eigen::Ref<const Matrix>& obs, std::mt19937_64& rng, bool deterministic,
+                      std::vector<int>& discrete, Matrix& continuous, Vector& log_prob, Vector& value_out) {
+  const Matrix& out = pi_.forward(obs, pi_cache_);
+  const auto batch = obs.cols();
+  if (spec_.discrete) {
+    nn::log_softmax<float>(out, logp_);
+    discrete.resize(static_cast<std::size_t>(batch));
+    if (deterministic) {
+      for (Eigen::Index b = 0; b < batch; ++b) logp_.col(b).maxCoeff(&discrete[b]);
+    } else {
+      nn::categorical_sample<float>(logp_, rng, discrete);
+    }
+    log_prob = nn::categorical_log_prob<float>(logp_, discrete);
+  } else {
+    if (deterministic) {
+      continuous = out;
+    } else {
+      nn::gaussian_sample<float>(out, log_std_, rng, continuous);
+    }
+    log_prob = nn::gaussian_log_prob<float>(out, log_std_, continuous);
+  }
+  value(obs, value_out);
+}
+
+ActorCritic::ActorCritic(PolicySpec spec, nn::Mlp<float> pi, nn::Mlp<float> vf, Vector log_std)
+    : spec_(std::move(spec)), pi_(std::move(pi)), vf_(std::move(vf)), log_std_(std::move(log_std)) {}
+
+namespace {
+constexpr char kPolicyMagic[8] = {'d', 'd', 's', 'r', 'l', 'p', 'o', 'l'};
+void write_u32(std::ostream& out, std::uint32_t v) { out.write(reinterpret_cast<const char*>(&v), sizeof v); }
+std::uint32_t read_u32(std::istream& in) {
+  std::uint32_t v = 0;
+  if (!in.read(reinterpret_cast<char*>(&v), sizeof v)) throw std::runtime_error("policy file truncated");
+  return v;
+}
+}  // namespace
+
+void ActorCritic::save(std::ostream& out, const std::string& metadata) const {
+  out.write(kPolicyMagic, sizeof kPolicyMagic);
+  write_u32(out, static_cast<std::uint32_t>(metadata.size()));
+  out.write(metadata.data(), static_cast<std::streamsize>(metadata.size()));
+  write_u32(out, spec_.discrete ? 1 : 0);
+  write_u32(out, static_cast<std::uint32_t>(spec_.action_low.size()));
+  for (std::size_t i = 0; i < spec_.action_low.size(); ++i) {
+    out.write(reinterpret_cast<const char*>(&spec_.action_low[i]), sizeof(float));
+    out.write(reinterpret_cast<const char*>(&spec_.action_high[i]), sizeof(float));
+  }
+  pi_.save(out);
+  vf_.save(out);
+  write_u32(out, static_cast<std::uint32_t>(log_std_.size()));
+  out.write(reinterpret_cast<const char*>(log_std_.data()), static_cast<std::streamsize>(sizeof(float) * log_std_.size()));
+}
+
+ActorCritic ActorCritic::load(std::istream& in, std::string& metadata) {
+  char magic[sizeof kPolicyMagic];
+  if (!in.read(magic, sizeof magic) || std::string(magic, sizeof magic) != std::string(kPolicyMagic, sizeof magic)) {
+    throw std::runtime_error("not a ddsrl policy file");
+  }
+  const std::uint32_t meta_size = read_u32(in);
+  if (meta_size > (1u << 24)) throw std::runtime_error("policy file metadata is implausibly large");
+  metadata.resize(meta_size);
+  if (!in.read(metadata.data(), meta_size)) throw std::runtime_error("policy file truncated");
+  PolicySpec spec;
+  spec.discrete = read_u32(in) != 0;
+  const std::uint32_t bounds = read_u32(in);
+  if (bounds > (1u << 20)) throw std::runtime_error("policy file has implausible bounds");
+  spec.action_low.resize(bounds);
+  spec.action_high.resize(bounds);
+  for (std::uint32_t i = 0; i < bounds; ++i) {
+    if (!in.read(reinterpret_cast<char*>(&spec.action_low[i]), sizeof(float)) ||
+        !in.read(reinterpret_cast<char*>(&spec.action_high[i]), sizeof(float))) {
+      throw std::runtime_error("policy file truncated");
+    }
+  }
+  nn::Mlp<float> pi = nn::Mlp<float>::load(in);
+  nn::Mlp<float> vf = nn::Mlp<float>::load(in);
+  const std::uint32_t n = read_u32(in);
+  Vector log_std(n);
+  if (!in.read(reinterpret_cast<char*>(log_std.data()), static_cast<std::streamsize>(sizeof(float) * n))) {
+    throw std::runtime_error("policy file truncated");
+  }
+  spec.obs_dim = pi.input_size();
+  spec.action_dim = pi.output_size();
+  spec.hidden.assign(pi.spec().sizes.begin() + 1, pi.spec().sizes.end() - 1);
+  spec.activation = pi.spec().hidden;
+  if (vf.input_size() != spec.obs_dim || vf.output_size() != 1 ||
+      (!spec.discrete && n != static_cast<std::uint32_t>(spec.action_dim))) {
+    throw std::runtime_error("policy file networks do not fit together");
+  }
+  return ActorCritic(std::move(spec), std::move(pi), std::move(vf), std::move(log_std));
+}
+
+void ActorCritic::value(const Eigen::Ref<const Matrix>& obs, Vector& out) {
+  out = vf_.forward(obs, vf_cache_).row(0).transpose();
+}
+
+}  // namespace ddsrl::core

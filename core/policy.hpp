@@ -1,0 +1,69 @@
+// The actor-critic network pair that actors run and policy-gradient learners train: a policy
+// MLP (logits for a discrete action space, the mean of a diagonal Gaussian with a
+// state-independent log std for a box) and a separate value MLP.
+//
+// Batches are column-major, one observation per column. Not thread-safe: act() and value()
+// use internal caches.
+#pragma once
+
+#include <Eigen/Core>
+#include <iosfwd>
+#include <random>
+#include <string>
+#include <span>
+#include <vector>
+
+#include "core/nn/mlp.hpp"
+
+namespace ddsrl::core {
+
+struct PolicySpec {
+  int obs_dim = 0;
+  bool discrete = true;
+  int action_dim = 0;  // choices (discrete) or box dimension
+  std::vector<int> hidden = {64, 64};
+  nn::Activation activation = nn::Activation::kTanh;
+  float init_log_std = 0.0f;
+  std::vector<float> action_low, action_high;  // box bounds, for clipping deterministic actions
+};
+
+class ActorCritic {
+ public:
+  using Matrix = Eigen::MatrixXf;
+  using Vector = Eigen::VectorXf;
+
+  // Orthogonal initialization as in Huang et al. (2022): sqrt(2) hidden gains, 0.01 for the
+  // policy output, 1 for the value output. Throws std::invalid_argument on a bad spec.
+  ActorCritic(PolicySpec spec, std::uint64_t seed);
+
+  const PolicySpec& spec() const { return spec_; }
+  nn::Mlp<float>& policy() { return pi_; }
+  const nn::Mlp<float>& policy() const { return pi_; }
+  nn::Mlp<float>& value_net() { return vf_; }
+  Vector& log_std() { return log_std_; }
+  const Vector& log_std() const { return log_std_; }
+
+  // For each column of obs: an action (sampled, or the mode when deterministic), its log
+  // probability and the value estimate. Discrete actions go to `discrete`, box actions to
+  // `continuous` (action_dim x B, unclipped: the env clips).
+  void act(const Eigen::Ref<const Matrix>& obs, std::mt19937_64& rng, bool deterministic,
+           std::vector<int>& discrete, Matrix& continuous, Vector& log_prob, Vector& value);
+  // Value estimates only.
+  void value(const Eigen::Ref<const Matrix>& obs, Vector& out);
+
+  // A policy file: `metadata` (free text, e.g. JSON naming the environment), the spec, both
+  // networks and log_std, all exact. load() throws std::runtime_error on a malformed file.
+  void save(std::ostream& out, const std::string& metadata) const;
+  static ActorCritic load(std::istream& in, std::string& metadata);
+
+ private:
+  ActorCritic(PolicySpec spec, nn::Mlp<float> pi, nn::Mlp<float> vf, Vector log_std);
+
+  PolicySpec spec_;
+  nn::Mlp<float> pi_, vf_;
+  Vector log_std_;
+  nn::Mlp<float>::Cache pi_cache_, vf_cache_;
+  Matrix logp_;
+};
+
+}  // namespace ddsrl::core

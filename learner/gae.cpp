@@ -1,0 +1,22 @@
+#include "learner/gae.hpp"
+
+namespace ddsrl::learner {
+
+void compute_gae(const core::Rollout& r, float gamma, float lambda, Eigen::VectorXf& advantages) {
+  const int k = r.envs, t_max = r.steps;
+  advantages.resize(r.size());
+  for (int i = 0; i < k; ++i) {
+    float gae = 0.0f;
+    for (int t = t_max - 1; t >= 0; --t) {
+      const int n = t * k + i;
+      const bool ended = r.terminated[n] || r.truncated[n];
+      const float next_value = t + 1 < t_max ? r.value[n + k] : r.last_value[i];
+      const float bootstrap = ended ? (r.truncated[n] ? r.final_value[n] : 0.0f) : next_value;
+      const float delta = r.reward[n] + gamma * bootstrap - r.value[n];
+      gae = delta + (ended ? 0.0f : gamma * lambda * gae);
+      advantages[n] = gae;
+    }
+  }
+}
+
+}  // namespace ddsrl::learner

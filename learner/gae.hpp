@@ -1,0 +1,18 @@
+// Generalized advantage estimation (Schulman et al., 2016) over a Rollout, shared by the
+// policy-gradient learners.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "core/rollout.hpp"
+
+namespace ddsrl::learner {
+
+// advantages[n] = sum_l (gamma lambda)^l delta_{t+l} within the episode, with
+// delta_t = r_t + gamma V(s_{t+1}) - V(s_t), where V(s_{t+1}) is: 0 after a terminated step,
+// V(final observation) after a truncated one, the next step's value otherwise (last_value
+// after the rollout's last step). Nothing crosses an episode boundary. lambda = 1 gives
+// Monte-Carlo returns minus the value; lambda = 0 one-step TD errors.
+void compute_gae(const core::Rollout& rollout, float gamma, float lambda, Eigen::VectorXf& advantages);
+
+}  // namespace ddsrl::learner

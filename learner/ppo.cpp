@@ -1,0 +1,162 @@
+#include "learner/ppo.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "core/nn/distributions.hpp"
+#include "learner/gae.hpp"
+
+namespace ddsrl::learner {
+
+using Matrix = Eigen::MatrixXf;
+using Vector = Eigen::VectorXf;
+namespace nn = core::nn;
+
+Ppo::Ppo(core::ActorCritic& policy, PpoConfig config, std::uint64_t seed)
+    : policy_(policy),
+      config_(config),
+      rng_(seed),
+      pi_opt_(policy.policy().num_params(), {config.learning_rate, 0.9f, 0.999f, config.adam_eps}),
+      log_std_opt_(policy.log_std().size(), {config.learning_rate, 0.9f, 0.999f, config.adam_eps}),
+      vf_opt_(policy.value_net().num_params(), {config.learning_rate, 0.9f, 0.999f, config.adam_eps}) {}
+
+PpoStats Ppo::update(const core::Rollout& r, float progress_remaining) {
+  compute_gae(r, config_.gamma, config_.gae_lambda, advantages_);
+  returns_ = advantages_ + r.value;
+  const PpoConfig& c = config_;
+  const float lr = c.anneal_lr ? c.learning_rate * progress_remaining : c.learning_rate;
+  const float clip = c.anneal_clip ? c.clip_range * progress_remaining : c.clip_range;
+  const bool discrete = policy_.spec().discrete;
+  const int n = r.size(), mb = std::min(c.minibatch_size, n);
+  nn::Mlp<float>& pi = policy_.policy();
+  nn::Mlp<float>& vf = policy_.value_net();
+
+  std::vector<int> order(n), mb_actions(mb);
+  std::iota(order.begin(), order.end(), 0);
+  Matrix obs(r.obs.rows(), mb), cont_actions, logp, dlogits, dmean, dvalue(1, mb);
+  Vector adv(mb), old_logp(mb), ret(mb), old_value(mb), w(mb), ent_w(mb), dlog_std;
+  Vector pi_grad(pi.num_params()), vf_grad(vf.num_params()), ls_grad(policy_.log_std().size());
+  nn::Mlp<float>::Cache pi_cache, vf_cache;
+
+  PpoStats stats;
+  double kl_sum = 0, clip_sum = 0, pl_sum = 0, vl_sum = 0, ent_sum = 0;
+  long batches = 0;
+  for (int epoch = 0; epoch < c.epochs; ++epoch) {
+    std::shuffle(order.begin(), order.end(), rng_);
+    double epoch_kl = 0;
+    int epoch_batches = 0;
+    for (int start = 0; start + mb <= n; start += mb) {
+      for (int j = 0; j < mb; ++j) {
+        const int s = order[start + j];
+        obs.col(j) = r.obs.col(s);
+        adv[j] = advantages_[s];
+        old_logp[j] = r.log_prob[s];
+        ret[j] = returns_[s];
+        old_value[j] = r.value[s];
+        if (discrete) mb_actions[j] = r.discrete_actions[s];
+      }
+      if (!discrete) {
+        cont_actions.resize(r.continuous_actions.rows(), mb);
+        for (int j = 0; j < mb; ++j) cont_actions.col(j) = r.continuous_actions.col(order[start + j]);
+      }
+      if (c.normalize_advantage && mb > 1) {
+        const float mean = adv.mean();
+        const float std = std::sqrt((adv.array() - mean).square().mean());
+        adv = (adv.array() - mean) / (std + 1e-8f);
+      }
+
+      // Policy: L = -mean(min(ratio A, clip(ratio) A)) - ent_coef mean(H).
+      const Matrix& out = pi.forward(obs, pi_cache);
+      Vector new_logp, entropy;
+      if (discrete) {
+        nn::log_softmax<float>(out, logp);
+        new_logp = nn::categorical_log_prob<float>(logp, mb_actions);
+        entropy = nn::categorical_entropy<float>(logp);
+      } else {
+        new_logp = nn::gaussian_log_prob<float>(out, policy_.log_std(), cont_actions);
+        entropy = Vector::Constant(mb, nn::gaussian_entropy<float>(policy_.log_std()));
+      }
+      const Vector log_ratio = new_logp - old_logp;
+      const Vector ratio = log_ratio.array().exp();
+      double pl = 0, clipped = 0;
+      for (int j = 0; j < mb; ++j) {
+        const float unclipped_term = ratio[j] * adv[j];
+        const float clipped_term = std::clamp(ratio[j], 1.0f - clip, 1.0f + clip) * adv[j];
+        pl -= std::min(unclipped_term, clipped_term);
+        // d/dlogp of -min(...): the unclipped branch carries the gradient ratio * A.
+        w[j] = unclipped_term <= clipped_term ? -ratio[j] * adv[j] / mb : 0.0f;
+        clipped += std::abs(ratio[j] - 1.0f) > clip;
+      }
+      ent_w.setConstant(-c.ent_coef / mb);
+      pi_grad.setZero();
+      ls_grad.setZero();
+      if (discrete) {
+        nn::categorical_grad<float>(logp, mb_actions, w, ent_w, dlogits);
+        pi.backward(pi_cache, dlogits, pi_grad);
+      } else {
+        nn::gaussian_grad<float>(out, policy_.log_std(), cont_actions, w, dmean, dlog_std);
+        pi.backward(pi_cache, dmean, pi_grad);
+        ls_grad = dlog_std.array() - c.ent_coef;  // dH/dlog_std = 1 for every state
+      }
+
+      // Value: vf_coef * 0.5 * mean((V - R)^2), optionally clipped around the old value.
+      const Matrix& v = vf.forward(obs, vf_cache);
+      double vl = 0;
+      for (int j = 0; j < mb; ++j) {
+        const float err = v(0, j) - ret[j];
+        if (c.clip_value) {
+          const float vc = old_value[j] + std::clamp(v(0, j) - old_value[j], -clip, clip);
+          const float err_c = vc - ret[j];
+          const bool use_clipped = err_c * err_c > err * err;
+          vl += 0.5 * std::max(err * err, err_c * err_c);
+          const bool inside = std::abs(v(0, j) - old_value[j]) < clip;
+          dvalue(0, j) = use_clipped ? (inside ? c.vf_coef * err_c / mb : 0.0f) : c.vf_coef * err / mb;
+        } else {
+          vl += 0.5 * err * err;
+          dvalue(0, j) = c.vf_coef * err / mb;
+        }
+      }
+      vf_grad.setZero();
+      vf.backward(vf_cache, dvalue, vf_grad);
+
+      // One global norm over all parameters, then Adam on each part.
+      const float norm = std::sqrt(pi_grad.squaredNorm() + ls_grad.squaredNorm() + vf_grad.squaredNorm());
+      if (norm > c.max_grad_norm && norm > 0.0f) {
+        const float scale = c.max_grad_norm / norm;
+        pi_grad *= scale;
+        ls_grad *= scale;
+        vf_grad *= scale;
+      }
+      pi_opt_.step(pi.params(), pi_grad, lr);
+      vf_opt_.step(vf.params(), vf_grad, lr);
+      if (!discrete) log_std_opt_.step(policy_.log_std(), ls_grad, lr);
+
+      const double kl = ((ratio.array() - 1.0f) - log_ratio.array()).mean();
+      kl_sum += kl;
+      epoch_kl += kl;
+      ++epoch_batches;
+      clip_sum += clipped / mb;
+      pl_sum += pl / mb;
+      vl_sum += vl / mb;
+      ent_sum += entropy.mean();
+      ++batches;
+    }
+    stats.epochs_run = epoch + 1;
+    if (c.target_kl > 0 && epoch_batches > 0 && epoch_kl / epoch_batches > c.target_kl) break;
+  }
+  if (batches > 0) {
+    stats.policy_loss = static_cast<float>(pl_sum / batches);
+    stats.value_loss = static_cast<float>(vl_sum / batches);
+    stats.entropy = static_cast<float>(ent_sum / batches);
+    stats.approx_kl = static_cast<float>(kl_sum / batches);
+    stats.clip_fraction = static_cast<float>(clip_sum / batches);
+  }
+  const float var_ret = (returns_.array() - returns_.mean()).square().mean();
+  const Vector resid = returns_ - r.value;
+  const float var_resid = (resid.array() - resid.mean()).square().mean();
+  stats.explained_variance = var_ret > 0 ? 1.0f - var_resid / var_ret : 0.0f;
+  return stats;
+}
+
+}  // namespace ddsrl::learner

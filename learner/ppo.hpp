@@ -1,0 +1,63 @@
+// Proximal Policy Optimization (Schulman et al., 2017) with the implementation details of
+// Huang et al. (2022), "The 37 Implementation Details of PPO": GAE(lambda) advantages,
+// per-minibatch advantage normalization, clipped surrogate, optional value clipping, entropy
+// bonus, several epochs over shuffled minibatches, global gradient-norm clipping, Adam with
+// eps 1e-5, linear learning-rate (and clip-range) annealing, and an optional target-KL stop.
+// Truncated episodes bootstrap from the value of their final observation.
+#pragma once
+
+#include <cstdint>
+#include <random>
+
+#include "core/nn/optimizer.hpp"
+#include "core/policy.hpp"
+#include "core/rollout.hpp"
+
+namespace ddsrl::learner {
+
+// Defaults are the rl-baselines3-zoo CartPole-v1 PPO hyperparameters (n_envs 8, n_steps 32);
+// the comment on each says what it controls.
+struct PpoConfig {
+  float gamma = 0.98f;          // discount
+  float gae_lambda = 0.8f;      // GAE bias/variance trade-off
+  int epochs = 20;              // passes over each rollout
+  int minibatch_size = 256;     // samples per gradient step
+  float clip_range = 0.2f;      // epsilon of the clipped surrogate
+  bool anneal_clip = true;      // clip_range decays linearly to 0 with progress
+  bool clip_value = false;      // clip the value update to clip_range around the old value
+  float ent_coef = 0.0f;        // entropy bonus weight
+  float vf_coef = 0.5f;         // value-loss weight
+  float max_grad_norm = 0.5f;   // global gradient-norm clip
+  float learning_rate = 1e-3f;  // Adam step size at the start
+  bool anneal_lr = true;        // learning rate decays linearly to 0 with progress
+  bool normalize_advantage = true;
+  float target_kl = -1.0f;      // stop the epochs early when approx KL exceeds it; <= 0: off
+  float adam_eps = 1e-5f;
+};
+
+struct PpoStats {
+  float policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_fraction = 0;
+  float explained_variance = 0;
+  int epochs_run = 0;
+};
+
+class Ppo {
+ public:
+  // `policy` must outlive the learner; the learner updates its parameters in place.
+  Ppo(core::ActorCritic& policy, PpoConfig config, std::uint64_t seed);
+
+  // One PPO update on `rollout`; progress_remaining goes from 1 (start) to 0 (end of budget)
+  // and scales the annealed learning rate and clip range.
+  PpoStats update(const core::Rollout& rollout, float progress_remaining);
+
+  const PpoConfig& config() const { return config_; }
+
+ private:
+  core::ActorCritic& policy_;
+  PpoConfig config_;
+  std::mt19937_64 rng_;
+  core::nn::Adam pi_opt_, log_std_opt_, vf_opt_;
+  Eigen::VectorXf advantages_, returns_;
+};
+
+}  // namespace ddsrl::learner

@@ -1,0 +1,72 @@
+// Strict YAML configs: errors name the file, the key and the line.
+#include <gtest/gtest.h>
+
+#include "core/config.hpp"
+
+using ddsrl::core::ConfigError;
+using ddsrl::core::ConfigNode;
+
+namespace {
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+const char* kText =
+    "env: CartPole-v1\n"
+    "seed: 3\n"
+    "ppo:\n"
+    "  epochs: ten\n"
+    "  gamma: 0.99\n"
+    "  hidden: [64, 64]\n";
+}  // namespace
+
+TEST(Config, ReadsTypedValuesWithDefaults) {
+  ConfigNode root = ConfigNode::load_string(kText, "x.yaml");
+  EXPECT_EQ(root.required_text("env"), "CartPole-v1");
+  EXPECT_EQ(root.integer("seed", 0, 0, 100), 3);
+  EXPECT_EQ(root.integer("envs", 8, 1, 100), 8);
+  ConfigNode& ppo = root.child("ppo");
+  EXPECT_DOUBLE_EQ(ppo.number("gamma", 0, 0, 1), 0.99);
+  EXPECT_EQ(ppo.integers("hidden", {}, 1, 1000), (std::vector<long>{64, 64}));
+}
+
+TEST(Config, WrongTypeNamesFileLineAndKey) {
+  ConfigNode root = ConfigNode::load_string(kText, "x.yaml");
+  ConfigNode& ppo = root.child("ppo");
+  const std::string m = error_of([&] { ppo.integer("epochs", 1, 1, 100); });
+  EXPECT_EQ(m, "x.yaml:4: ppo.epochs: expected an integer");
+}
+
+TEST(Config, OutOfRangeAndUnknownKeys) {
+  ConfigNode root = ConfigNode::load_string(kText, "x.yaml");
+  EXPECT_NE(error_of([&] { root.integer("seed", 0, 5, 10); }).find("x.yaml:2: seed: 3 is out of range"), std::string::npos);
+  root.required_text("env");
+  ConfigNode& ppo = root.child("ppo");
+  ppo.number("gamma", 0, 0, 1);
+  ppo.integers("hidden", {}, 1, 1000);
+  const std::string m = error_of([&] { root.expect_all_used(); });
+  // seed was read above; ppo.epochs never was.
+  EXPECT_NE(m.find("x.yaml:4: ppo.epochs: unknown key"), std::string::npos) << m;
+  EXPECT_NE(m.find("gamma"), std::string::npos) << m;
+}
+
+TEST(Config, OverridesSetNestedKeysWithTypes) {
+  ConfigNode root = ConfigNode::load_string(kText, "x.yaml");
+  root.apply_overrides({"ppo.epochs=4", "stop.env_steps=5000", "env=Pendulum-v1"});
+  EXPECT_EQ(root.child("ppo").integer("epochs", 1, 1, 100), 4);
+  EXPECT_EQ(root.child("stop").integer("env_steps", 1, 1, 1000000), 5000);
+  EXPECT_EQ(root.required_text("env"), "Pendulum-v1");
+  EXPECT_NE(error_of([&] { root.apply_overrides({"nonsense"}); }).find("key=value"), std::string::npos);
+}
+
+TEST(Config, MalformedYamlAndMissingKeys) {
+  EXPECT_NE(error_of([] { ConfigNode::load_string("a: [1, 2\n", "bad.yaml"); }).find("bad.yaml:"), std::string::npos);
+  EXPECT_NE(error_of([] { ConfigNode::load_string("- 1\n- 2\n", "list.yaml"); }).find("mapping"), std::string::npos);
+  ConfigNode root = ConfigNode::load_string("seed: 1\n", "m.yaml");
+  EXPECT_EQ(error_of([&] { root.required_text("env"); }), "m.yaml: env: required");
+  EXPECT_NE(error_of([] { ConfigNode::load_file("/no/such/file.yaml"); }).find("cannot be read"), std::string::npos);
+}
