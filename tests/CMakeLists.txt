@@ -27,6 +27,7 @@ ddsrl_test(idl_test SOURCES idl/idl_test.cpp LIBS ddsrl_idl)
 ddsrl_test(nn_test SOURCES core/nn_test.cpp LIBS ddsrl_core)
 ddsrl_test(config_test SOURCES core/config_test.cpp LIBS ddsrl_core)
 ddsrl_test(gae_test SOURCES learner/gae_test.cpp LIBS ddsrl_learner)
+ddsrl_test(replay_test SOURCES replay/replay_test.cpp LIBS ddsrl_replay)
 
 # The Gymnasium reference traces, through the real binary and the checker shipped beside them.
 set(DDSRL_REFERENCE_DIR "${PROJECT_SOURCE_DIR}/../shared/reference" CACHE PATH

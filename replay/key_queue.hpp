@@ -1,0 +1,32 @@
+// Keys in insertion order with O(1) amortized erase of any key: what the FIFO sampler and the
+// FIFO remover both need. Erased keys are skipped lazily. Not thread-safe.
+#pragma once
+
+#include <deque>
+#include <unordered_set>
+
+#include "replay/item.hpp"
+
+namespace ddsrl::replay {
+
+class KeyQueue {
+ public:
+  void push(Key key) {
+    order_.push_back(key);
+    live_.insert(key);
+  }
+  void erase(Key key) { live_.erase(key); }
+  bool empty() const { return live_.empty(); }
+  std::size_t size() const { return live_.size(); }
+  // The oldest live key; requires !empty().
+  Key oldest() {
+    while (live_.count(order_.front()) == 0) order_.pop_front();
+    return order_.front();
+  }
+
+ private:
+  std::deque<Key> order_;
+  std::unordered_set<Key> live_;
+};
+
+}  // namespace ddsrl::replay

@@ -1,0 +1,40 @@
+#include "replay/nstep.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace ddsrl::replay {
+
+NStepBuilder::NStepBuilder(int n, float gamma) : n_(n), gamma_(gamma) {
+  if (n < 1) throw std::invalid_argument("n-step: n must be >= 1");
+  if (!(gamma >= 0.0f && gamma <= 1.0f)) throw std::invalid_argument("n-step: gamma must be in [0, 1]");
+}
+
+void NStepBuilder::emit_front(std::span<const float> next_obs, bool terminated, std::vector<Transition>& out) {
+  Transition t;
+  const Step& first = pending_.front();
+  t.obs = first.obs;
+  t.action = first.action;
+  float weight = 1.0f;
+  for (const Step& s : pending_) {
+    t.reward += weight * s.reward;
+    weight *= gamma_;
+  }
+  t.next_obs.assign(next_obs.begin(), next_obs.end());
+  t.discount = terminated ? 0.0f : weight;  // weight = gamma^m now
+  out.push_back(std::move(t));
+  pending_.pop_front();
+}
+
+void NStepBuilder::push(std::span<const float> obs, std::span<const float> action, float reward,
+                        std::span<const float> next_obs, bool terminated, bool truncated,
+                        std::vector<Transition>& out) {
+  pending_.push_back({{obs.begin(), obs.end()}, {action.begin(), action.end()}, reward});
+  if (terminated || truncated) {
+    while (!pending_.empty()) emit_front(next_obs, terminated, out);
+    return;
+  }
+  if (static_cast<int>(pending_.size()) == n_) emit_front(next_obs, false, out);
+}
+
+}  // namespace ddsrl::replay

@@ -1,0 +1,102 @@
+// Samplers decide which item of a table a sample returns. Each tracks the table's keys (the
+// table calls insert/erase/update as items come and go) and answers sample() with a key and
+// the probability it had of being chosen (for importance weights).
+//
+// All operations are O(1) or O(log n) as stated; none allocates once the sampler has seen
+// its capacity. Not thread-safe: the Table serializes access.
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+#include <random>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "replay/item.hpp"
+#include "replay/key_queue.hpp"
+
+namespace ddsrl::replay {
+
+struct Sample {
+  Key key = 0;
+  double probability = 0.0;
+};
+
+class Sampler {
+ public:
+  virtual ~Sampler() = default;
+  // `priority` is used by the prioritized sampler only; it must be finite and >= 0.
+  virtual void insert(Key key, double priority) = 0;
+  virtual void erase(Key key) = 0;
+  virtual void update(Key key, double priority) = 0;
+  // Requires size() > 0.
+  virtual Sample sample(std::mt19937_64& rng) = 0;
+  virtual std::size_t size() const = 0;
+  virtual std::string name() const = 0;
+};
+
+// Every item equally likely. O(1) insert, erase (swap with the last) and sample.
+class UniformSampler final : public Sampler {
+ public:
+  void insert(Key key, double priority) override;
+  void erase(Key key) override;
+  void update(Key, double) override {}
+  Sample sample(std::mt19937_64& rng) override;
+  std::size_t size() const override { return keys_.size(); }
+  std::string name() const override { return "uniform"; }
+
+ private:
+  std::vector<Key> keys_;
+  std::unordered_map<Key, std::size_t> index_;
+};
+
+// P(i) = p_i^alpha / sum_j p_j^alpha (Schaul et al., 2016), with a sum tree over slots:
+// O(log n) insert, erase, update and sample. Freed slots are reused.
+class PrioritizedSampler final : public Sampler {
+ public:
+  // alpha = 0 is uniform, 1 fully proportional. Throws std::invalid_argument outside [0, 1].
+  explicit PrioritizedSampler(double alpha);
+  void insert(Key key, double priority) override;
+  void erase(Key key) override;
+  void update(Key key, double priority) override;
+  Sample sample(std::mt19937_64& rng) override;
+  std::size_t size() const override { return slot_of_.size(); }
+  std::string name() const override { return "prioritized"; }
+  double alpha() const { return alpha_; }
+  // The largest priority seen, the default for new items in PER.
+  double max_priority() const { return max_priority_; }
+
+ private:
+  void set(std::size_t slot, double value);
+  void grow();
+
+  double alpha_;
+  double max_priority_ = 1.0;
+  std::size_t capacity_ = 0;      // leaves
+  std::vector<double> tree_;      // 2 * capacity_, tree_[1] the root, leaves at capacity_ + slot
+  std::vector<Key> key_at_;       // slot -> key
+  std::vector<std::size_t> free_;
+  std::unordered_map<Key, std::size_t> slot_of_;
+};
+
+// The oldest item first, for on-policy queues: each sample returns the oldest remaining item
+// with probability 1 (the table removes it after its last allowed sample).
+class FifoSampler final : public Sampler {
+ public:
+  void insert(Key key, double priority) override;
+  void erase(Key key) override;
+  void update(Key, double) override {}
+  Sample sample(std::mt19937_64& rng) override;
+  std::size_t size() const override { return queue_.size(); }
+  std::string name() const override { return "fifo"; }
+
+ private:
+  KeyQueue queue_;
+};
+
+// "uniform", "prioritized" (with alpha) or "fifo"; throws std::invalid_argument otherwise.
+std::unique_ptr<Sampler> make_sampler(const std::string& name, double alpha = 0.6);
+
+}  // namespace ddsrl::replay

@@ -1,0 +1,102 @@
+// A replay Table (Reverb's vocabulary): storage plus a sampler (which item a sample returns),
+// a remover (which item a full table evicts: FIFO) and a rate limiter (when inserts and
+// samples may proceed). The limits are enforced here: capacity on insert, the rate limiter on
+// both, and max_times_sampled after each sample (1 makes an on-policy queue).
+//
+// Thread-safe: every method takes the table's lock. The try_ methods never block; insert()
+// and sample() wait for the rate limiter with a deadline and return false when it passes.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <iosfwd>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "replay/item.hpp"
+#include "replay/rate_limiter.hpp"
+#include "replay/remover.hpp"
+#include "replay/sampler.hpp"
+
+namespace ddsrl::replay {
+
+struct TableOptions {
+  std::string name = "replay";
+  std::size_t capacity = 100000;
+  std::string sampler = "uniform";  // uniform | prioritized | fifo
+  double priority_exponent = 0.6;   // alpha, for the prioritized sampler
+  int max_times_sampled = 0;        // remove an item after this many samples; 0 = never
+  RateLimiterOptions rate_limiter;
+  std::uint64_t seed = 0;
+};
+
+struct SampledItem {
+  Key key = 0;
+  double probability = 0.0;  // of this item being picked, for importance weights
+  std::int64_t table_size = 0;
+  Transition item;
+};
+
+class Table {
+ public:
+  // Throws std::invalid_argument on a configuration that could deadlock (see RateLimiter;
+  // also samples_per_insert above max_times_sampled, or min_size_to_sample above capacity).
+  explicit Table(TableOptions options);
+
+  // Inserts with `priority` (prioritized sampler; < 0 means "the largest seen so far", the PER
+  // rule for new items), evicting the oldest item when full. Returns false, inserting nothing,
+  // when the rate limiter does not allow an insert now.
+  bool try_insert(Transition item, double priority = -1.0, Key* key = nullptr);
+  // Appends `count` samples to `out` and returns true, or appends nothing and returns false
+  // when the rate limiter does not allow `count` samples now, or (with max_times_sampled)
+  // the items have fewer samples left than that: a batch is all or nothing.
+  bool try_sample(std::size_t count, std::vector<SampledItem>& out);
+  // The same, waiting up to `timeout` for the rate limiter.
+  bool insert(Transition item, double priority, std::chrono::milliseconds timeout);
+  bool sample(std::size_t count, std::vector<SampledItem>& out, std::chrono::milliseconds timeout);
+
+  // New priorities for keys (ignored for keys already evicted). Throws std::invalid_argument
+  // on a negative or non-finite priority.
+  void update_priorities(const std::vector<Key>& keys, const std::vector<double>& priorities);
+
+  std::size_t size() const;
+  std::int64_t inserts() const;
+  std::int64_t samples() const;
+  const TableOptions& options() const { return options_; }
+
+  // Writes everything a restore needs: options, items with priorities and sample counts,
+  // counters, the next key and the generator state. load() restores it exactly (same items,
+  // priorities, probabilities and counters); it throws std::runtime_error on a malformed file.
+  void save(std::ostream& out) const;
+  static std::unique_ptr<Table> load(std::istream& in);
+
+ private:
+  struct Stored {
+    Transition item;
+    double priority;
+    int times_sampled;
+  };
+  bool insert_locked(Transition& item, double priority, Key* key);
+  bool can_sample_locked(std::size_t count) const;
+  void sample_locked(std::size_t count, std::vector<SampledItem>& out);
+  void erase_locked(Key key);
+
+  TableOptions options_;
+  mutable std::mutex mutex_;
+  std::condition_variable changed_;
+  std::unique_ptr<Sampler> sampler_;
+  FifoRemover remover_;
+  RateLimiter limiter_;
+  std::map<Key, Stored> items_;  // ordered by key = insertion order, for checkpoints
+  Key next_key_ = 1;
+  std::int64_t samples_left_ = 0;  // with max_times_sampled: samples the live items can still give
+  double max_priority_ = 1.0;
+  std::mt19937_64 rng_;
+};
+
+}  // namespace ddsrl::replay
