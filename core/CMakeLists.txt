@@ -4,6 +4,7 @@ add_library(ddsrl_core STATIC
   nn/mlp.cpp
   nn/optimizer.cpp
   policy.cpp
-  config.cpp)
+  config.cpp
+  checkpoint.cpp)
 target_include_directories(ddsrl_core PUBLIC ${DDSRL_INCLUDE_ROOT})
 target_link_libraries(ddsrl_core PUBLIC Eigen3::Eigen yaml-cpp)

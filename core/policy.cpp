@@ -80,10 +80,8 @@ std::uint32_t read_u32(std::istream& in) {
 }
 }  // namespace
 
-void ActorCritic::save(std::ostream& out, const std::string& metadata) const {
+void ActorCritic::save(std::ostream& out) const {
   out.write(kPolicyMagic, sizeof kPolicyMagic);
-  write_u32(out, static_cast<std::uint32_t>(metadata.size()));
-  out.write(metadata.data(), static_cast<std::streamsize>(metadata.size()));
   write_u32(out, spec_.discrete ? 1 : 0);
   write_u32(out, static_cast<std::uint32_t>(spec_.action_low.size()));
   for (std::size_t i = 0; i < spec_.action_low.size(); ++i) {
@@ -96,15 +94,11 @@ void ActorCritic::save(std::ostream& out, const std::string& metadata) const {
   out.write(reinterpret_cast<const char*>(log_std_.data()), static_cast<std::streamsize>(sizeof(float) * log_std_.size()));
 }
 
-ActorCritic ActorCritic::load(std::istream& in, std::string& metadata) {
+ActorCritic ActorCritic::load(std::istream& in) {
   char magic[sizeof kPolicyMagic];
   if (!in.read(magic, sizeof magic) || std::string(magic, sizeof magic) != std::string(kPolicyMagic, sizeof magic)) {
-    throw std::runtime_error("not a ddsrl policy file");
+    throw std::runtime_error("not an actor-critic policy");
   }
-  const std::uint32_t meta_size = read_u32(in);
-  if (meta_size > (1u << 24)) throw std::runtime_error("policy file metadata is implausibly large");
-  metadata.resize(meta_size);
-  if (!in.read(metadata.data(), meta_size)) throw std::runtime_error("policy file truncated");
   PolicySpec spec;
   spec.discrete = read_u32(in) != 0;
   const std::uint32_t bounds = read_u32(in);

@@ -51,10 +51,10 @@ class ActorCritic {
   // Value estimates only.
   void value(const Eigen::Ref<const Matrix>& obs, Vector& out);
 
-  // A policy file: `metadata` (free text, e.g. JSON naming the environment), the spec, both
-  // networks and log_std, all exact. load() throws std::runtime_error on a malformed file.
-  void save(std::ostream& out, const std::string& metadata) const;
-  static ActorCritic load(std::istream& in, std::string& metadata);
+  // The spec's action bounds, both networks and log_std, exactly. load() throws
+  // std::runtime_error on malformed data.
+  void save(std::ostream& out) const;
+  static ActorCritic load(std::istream& in);
 
  private:
   ActorCritic(PolicySpec spec, nn::Mlp<float> pi, nn::Mlp<float> vf, Vector log_std);

@@ -7,7 +7,7 @@ add_library(ddsrl_fleet STATIC
   demo_controllers.cpp
   train_command.cpp)
 target_include_directories(ddsrl_fleet PUBLIC ${DDSRL_INCLUDE_ROOT})
-target_link_libraries(ddsrl_fleet PUBLIC ddsrl_envs ddsrl_core ddsrl_actor ddsrl_learner CLI11::CLI11
+target_link_libraries(ddsrl_fleet PUBLIC ddsrl_envs ddsrl_core ddsrl_actor ddsrl_learner ddsrl_replay CLI11::CLI11
                       nlohmann_json::nlohmann_json)
 
 add_executable(ddsrl main.cpp)

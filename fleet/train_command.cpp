@@ -8,13 +8,21 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <deque>
+#include <functional>
 #include <optional>
+#include <span>
 
+#include "actor/q_actor.hpp"
 #include "actor/rollout_collector.hpp"
+#include "core/checkpoint.hpp"
 #include "core/config.hpp"
 #include "core/policy.hpp"
 #include "envs/registry.hpp"
+#include "learner/dqn.hpp"
 #include "learner/ppo.hpp"
+#include "replay/nstep.hpp"
+#include "replay/table.hpp"
 
 namespace ddsrl::fleet {
 namespace {
@@ -36,6 +44,16 @@ struct RunConfig {
   core::PolicySpec policy;
   int n_steps = 32;
   learner::PpoConfig ppo;
+  // DQN: the learner's settings and the replay and exploration around it.
+  learner::DqnConfig dqn;
+  int n_step = 1;
+  long buffer_size = 100000;
+  long learning_starts = 1000;
+  std::string sampler = "uniform";
+  double priority_exponent = 0.6;
+  double samples_per_insert = 32;  // gradient samples per env step: batch * gradient_steps / train_freq
+  double error_buffer = 0;         // 0: samples_per_insert + batch_size, the smallest safe buffer
+  float epsilon_start = 1.0f, epsilon_end = 0.04f, epsilon_fraction = 0.16f;
 };
 
 // Reads and validates the whole config; every error names file, key and line.
@@ -45,7 +63,8 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   RunConfig c;
   c.env_id = root.required_text("env");
   for (const auto& [k, v] : root.string_map("env_options")) c.env_options.push_back(k + "=" + v);
-  c.algorithm = root.choice("algorithm", "ppo", {"ppo"});
+  c.algorithm = root.choice("algorithm", "ppo", {"ppo", "dqn"});
+  const bool dqn = c.algorithm == "dqn";
   c.seed = static_cast<std::uint64_t>(root.integer("seed", 1, 0, 1L << 62));
   c.envs = static_cast<int>(root.integer("envs", 8, 1, 4096));
 
@@ -59,8 +78,12 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   c.eval_every = eval.integer("every", c.stop_target_return ? 10000 : 0, 0, 1L << 40);
 
   core::ConfigNode& policy = root.child("policy");
-  for (long h : policy.integers("hidden", {64, 64}, 1, 1 << 16)) c.policy.hidden.push_back(static_cast<int>(h));
-  c.policy.activation = core::nn::activation_from_string(policy.choice("activation", "tanh", {"tanh", "relu"}));
+  c.policy.hidden.clear();
+  for (long h : policy.integers("hidden", dqn ? std::vector<long>{256, 256} : std::vector<long>{64, 64}, 1, 1 << 16)) {
+    c.policy.hidden.push_back(static_cast<int>(h));
+  }
+  c.policy.activation =
+      core::nn::activation_from_string(policy.choice("activation", dqn ? "relu" : "tanh", {"tanh", "relu"}));
   c.policy.init_log_std = static_cast<float>(policy.number("init_log_std", 0.0, -20, 5));
 
   core::ConfigNode& p = root.child("ppo");
@@ -81,6 +104,32 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   o.normalize_advantage = p.flag("normalize_advantage", o.normalize_advantage);
   o.target_kl = static_cast<float>(p.number("target_kl", o.target_kl, -1, 100));
   o.adam_eps = static_cast<float>(p.number("adam_eps", o.adam_eps, 1e-12, 1));
+
+  core::ConfigNode& q = root.child("dqn");
+  learner::DqnConfig& l = c.dqn;
+  l.gamma = static_cast<float>(q.number("gamma", l.gamma, 0, 1));
+  l.learning_rate = static_cast<float>(q.number("learning_rate", l.learning_rate, 1e-12, 10));
+  l.batch_size = static_cast<int>(q.integer("batch_size", l.batch_size, 1, 1 << 20));
+  l.double_q = q.flag("double_q", l.double_q);
+  l.dueling = q.flag("dueling", l.dueling);
+  l.huber_delta = static_cast<float>(q.number("huber_delta", l.huber_delta, 1e-9, 1e9));
+  l.target_update_every = static_cast<int>(q.integer("target_update_every", l.target_update_every, 1, 1 << 30));
+  l.tau = static_cast<float>(q.number("tau", l.tau, 1e-9, 1));
+  l.max_grad_norm = static_cast<float>(q.number("max_grad_norm", l.max_grad_norm, 1e-9, 1e9));
+  l.per_beta_start = static_cast<float>(q.number("per_beta_start", l.per_beta_start, 0, 1));
+  c.n_step = static_cast<int>(q.integer("n_step", c.n_step, 1, 1000));
+  c.buffer_size = q.integer("buffer_size", c.buffer_size, 1, 1L << 32);
+  c.learning_starts = q.integer("learning_starts", c.learning_starts, 1, 1L << 32);
+  c.sampler = q.choice("sampler", c.sampler, {"uniform", "prioritized"});
+  c.priority_exponent = q.number("priority_exponent", c.priority_exponent, 0, 1);
+  c.samples_per_insert = q.number("samples_per_insert", c.samples_per_insert, 1e-6, 1e6);
+  c.error_buffer = q.number("error_buffer", c.error_buffer, 0, 1e12);
+  c.epsilon_start = static_cast<float>(q.number("epsilon_start", c.epsilon_start, 0, 1));
+  c.epsilon_end = static_cast<float>(q.number("epsilon_end", c.epsilon_end, 0, 1));
+  c.epsilon_fraction = static_cast<float>(q.number("epsilon_fraction", c.epsilon_fraction, 0, 1));
+  if (c.learning_starts > c.buffer_size) {
+    throw core::ConfigError(path + ": dqn.learning_starts exceeds dqn.buffer_size: learning could never start");
+  }
   root.expect_all_used();
   return c;
 }
@@ -90,29 +139,24 @@ struct EvalResult {
   int episodes = 0;
 };
 
-// The deterministic policy (the mode of the action distribution) on fresh seeds.
-EvalResult evaluate(core::ActorCritic& policy, const std::string& env_id, const std::vector<std::string>& options,
+// Chooses the action for one observation.
+using ActFn = std::function<void(std::span<const float> obs, std::int64_t& discrete, std::vector<float>& continuous)>;
+
+// A deterministic policy on fresh seeds (never those training used).
+EvalResult evaluate(const ActFn& act, const std::string& env_id, const std::vector<std::string>& options,
                     int episodes, std::uint64_t seed) {
   auto env = envs::make_env(env_id, envs::EnvOptions::parse(env_id, options));
-  const int d = env->spec().observation_space.flat_size();
-  std::vector<float> obs(d), action;
-  std::vector<int> discrete;
-  Eigen::MatrixXf continuous;
-  Eigen::VectorXf log_prob, value;
-  std::mt19937_64 rng(seed);
+  std::vector<float> obs(static_cast<std::size_t>(env->spec().observation_space.flat_size())), continuous;
   std::vector<double> returns;
   for (int e = 0; e < episodes; ++e) {
     env->reset(1'000'003ULL * (seed + 1) + static_cast<std::uint64_t>(e), obs);
     double total = 0;
     for (;;) {
-      policy.act(Eigen::Map<const Eigen::MatrixXf>(obs.data(), d, 1), rng, true, discrete, continuous, log_prob, value);
-      envs::StepResult r;
-      if (env->spec().action_space.is_discrete()) {
-        r = env->step(envs::Action::discrete(discrete[0]), obs);
-      } else {
-        action.assign(continuous.data(), continuous.data() + continuous.size());
-        r = env->step(envs::Action::continuous(action), obs);
-      }
+      std::int64_t discrete = 0;
+      act(obs, discrete, continuous);
+      const envs::StepResult r = env->spec().action_space.is_discrete()
+                                     ? env->step(envs::Action::discrete(discrete), obs)
+                                     : env->step(envs::Action::continuous(continuous), obs);
       total += r.reward;
       if (r.terminated || r.truncated) break;
     }
@@ -126,6 +170,33 @@ EvalResult evaluate(core::ActorCritic& policy, const std::string& env_id, const 
   return out;
 }
 
+// The mode of an actor-critic's action distribution.
+ActFn greedy(core::ActorCritic& policy) {
+  auto rng = std::make_shared<std::mt19937_64>(0);
+  return [&policy, rng](std::span<const float> obs, std::int64_t& discrete, std::vector<float>& continuous) {
+    std::vector<int> d;
+    Eigen::MatrixXf c;
+    Eigen::VectorXf log_prob, value;
+    policy.act(Eigen::Map<const Eigen::MatrixXf>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1), *rng, true, d,
+               c, log_prob, value);
+    if (!d.empty()) discrete = d[0];
+    continuous.assign(c.data(), c.data() + c.size());
+  };
+}
+
+// argmax_a Q(s, a).
+ActFn greedy(const core::nn::Mlp<float>& q, bool dueling) {
+  auto cache = std::make_shared<core::nn::Mlp<float>::Cache>();
+  return [&q, dueling, cache](std::span<const float> obs, std::int64_t& discrete, std::vector<float>&) {
+    Eigen::MatrixXf values;
+    learner::Dqn::q_values(q, dueling, Eigen::Map<const Eigen::MatrixXf>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1),
+                           *cache, values);
+    Eigen::Index best = 0;
+    values.col(0).maxCoeff(&best);
+    discrete = best;
+  };
+}
+
 struct TrainArgs {
   std::string config;
   std::vector<std::string> overrides;
@@ -134,9 +205,83 @@ struct TrainArgs {
   bool json = false;
 };
 
-int run_train(const TrainArgs& args) {
-  RunConfig c = read_config(args.config, args.overrides);
-  if (args.seed) c.seed = *args.seed;
+// What every algorithm's loop shares: the stopping rule, progress lines, evaluation against
+// the target, and the summary.
+class Trainer {
+ public:
+  Trainer(const RunConfig& c, bool quiet) : c_(c), quiet_(quiet), next_eval_(c.eval_every > 0 ? c.eval_every : -1) {}
+
+  // Call after each iteration; returns false when the run should stop.
+  bool keep_going(long env_steps, long episodes, const std::deque<double>& recent, const ActFn& act,
+                  const std::string& extra) {
+    const double t = seconds();
+    if (!quiet_ && t - last_print_ >= 1.0) {
+      const double mean = recent.empty() ? NAN : std::accumulate(recent.begin(), recent.end(), 0.0) / recent.size();
+      std::fprintf(stderr, "steps %8ld  %7.0f steps/s  episodes %6ld  return(100) %8.2f  %s\n", env_steps,
+                   env_steps / t, episodes, mean, extra.c_str());
+      last_print_ = t;
+    }
+    if (env_steps >= c_.stop_env_steps) return false;
+    if (c_.stop_seconds > 0 && t >= c_.stop_seconds) {
+      stop_reason_ = "seconds";
+      return false;
+    }
+    // The target is checked with the full evaluation, the same one that is reported, so a
+    // run never stops on a lucky short evaluation.
+    if (c_.stop_target_return && next_eval_ > 0 && env_steps >= next_eval_) {
+      next_eval_ += c_.eval_every;
+      eval_ = evaluate(act, c_.env_id, c_.env_options, c_.eval_episodes, c_.seed + 1000);
+      if (eval_.mean >= *c_.stop_target_return) {
+        stop_reason_ = "target_return";
+        return false;
+      }
+    }
+    return true;
+  }
+
+  // Final evaluation (unless the target check just made it) and the summary.
+  json finish(long env_steps, long episodes, const ActFn& act) {
+    const double wall = seconds();
+    if (stop_reason_ != "target_return") eval_ = evaluate(act, c_.env_id, c_.env_options, c_.eval_episodes, c_.seed + 1000);
+    return {{"env", c_.env_id},
+            {"algorithm", c_.algorithm},
+            {"seed", c_.seed},
+            {"env_steps", env_steps},
+            {"wall_seconds", wall},
+            {"episodes", episodes},
+            {"stop_reason", stop_reason_},
+            {"eval_mean", eval_.mean},
+            {"eval_std", eval_.std},
+            {"eval_episodes", eval_.episodes},
+            {"target_return", c_.stop_target_return ? json(*c_.stop_target_return) : json()},
+            {"target_reached", c_.stop_target_return && eval_.mean >= *c_.stop_target_return}};
+  }
+
+ private:
+  double seconds() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
+
+  const RunConfig& c_;
+  bool quiet_;
+  Clock::time_point start_ = Clock::now();
+  double last_print_ = -1;
+  long next_eval_;
+  std::string stop_reason_ = "env_steps";
+  EvalResult eval_;
+};
+
+json metadata(const RunConfig& c, long env_steps) {
+  return {{"env", c.env_id}, {"env_options", c.env_options}, {"algorithm", c.algorithm}, {"env_steps", env_steps},
+          {"dueling", c.dqn.dueling}};
+}
+
+void write_policy(const std::string& path, const json& meta, const std::function<void(std::ostream&)>& payload) {
+  std::ofstream file(path, std::ios::binary);
+  core::write_checkpoint_header(file, meta.dump());
+  payload(file);
+  if (!file) throw std::runtime_error(path + ": could not write the policy");
+}
+
+json train_ppo(RunConfig& c, const TrainArgs& args) {
   auto venv = envs::make_vector_env(c.env_id, c.envs, envs::EnvOptions::parse(c.env_id, c.env_options));
   const envs::EnvSpec& spec = venv->spec();
   c.policy.obs_dim = spec.observation_space.flat_size();
@@ -149,74 +294,115 @@ int run_train(const TrainArgs& args) {
   actor::RolloutCollector collector(*venv, policy, c.n_steps, c.seed);
   learner::Ppo ppo(policy, c.ppo, c.seed + 1);
   core::Rollout rollout;
-
-  const auto start = Clock::now();
-  auto seconds = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
-  double last_print = -1;
-  long next_eval = c.eval_every > 0 ? c.eval_every : -1;
-  bool target_reached = false;
-  std::string stop_reason = "env_steps";
-  EvalResult final_eval;
-  while (collector.env_steps() < c.stop_env_steps) {
+  Trainer trainer(c, args.json);
+  const ActFn act = greedy(policy);
+  char extra[96] = "";
+  do {
     collector.collect(rollout);
     const float progress = 1.0f - static_cast<float>(collector.env_steps() - rollout.size()) /
                                       static_cast<float>(c.stop_env_steps);
     const learner::PpoStats stats = ppo.update(rollout, std::max(progress, 0.0f));
-    const double t = seconds();
-    if (!args.json && t - last_print >= 1.0) {
-      const auto& recent = collector.recent_returns();
-      const double mean = recent.empty() ? NAN : std::accumulate(recent.begin(), recent.end(), 0.0) / recent.size();
-      std::fprintf(stderr, "steps %8ld  %7.0f steps/s  episodes %6ld  return(100) %8.2f  entropy %.3f  kl %.4f\n",
-                   collector.env_steps(), collector.env_steps() / t, collector.episodes(), mean, stats.entropy,
-                   stats.approx_kl);
-      last_print = t;
+    std::snprintf(extra, sizeof extra, "entropy %.3f  kl %.4f", stats.entropy, stats.approx_kl);
+  } while (trainer.keep_going(collector.env_steps(), collector.episodes(), collector.recent_returns(), act, extra));
+  if (!args.out.empty()) {
+    write_policy(args.out, metadata(c, collector.env_steps()), [&](std::ostream& o) { policy.save(o); });
+  }
+  return trainer.finish(collector.env_steps(), collector.episodes(), act);
+}
+
+json train_dqn(RunConfig& c, const TrainArgs& args) {
+  auto venv = envs::make_vector_env(c.env_id, c.envs, envs::EnvOptions::parse(c.env_id, c.env_options));
+  const envs::EnvSpec& spec = venv->spec();
+  if (!spec.action_space.is_discrete()) {
+    throw core::ConfigError(args.config + ": algorithm dqn needs a discrete action space; " + c.env_id + " has " +
+                            spec.action_space.describe());
+  }
+  core::nn::MlpSpec net_spec;
+  net_spec.sizes.push_back(spec.observation_space.flat_size());
+  for (int h : c.policy.hidden) net_spec.sizes.push_back(h);
+  net_spec.sizes.push_back(spec.action_space.n + (c.dqn.dueling ? 1 : 0));
+  net_spec.hidden = c.policy.activation;
+  core::nn::Mlp<float> q(net_spec);
+  {
+    std::mt19937_64 rng(c.seed);
+    std::vector<double> gains(c.policy.hidden.size(), std::sqrt(2.0));
+    gains.push_back(1.0);
+    q.init_orthogonal(rng, gains);
+  }
+  replay::TableOptions table_options;
+  table_options.capacity = static_cast<std::size_t>(c.buffer_size);
+  table_options.sampler = c.sampler;
+  table_options.priority_exponent = c.priority_exponent;
+  table_options.seed = c.seed + 2;
+  table_options.rate_limiter.min_size_to_sample = c.learning_starts;
+  table_options.rate_limiter.samples_per_insert = c.samples_per_insert;
+  // Whole batches must never deadlock against inserts: 2 * buffer >= spi + batch.
+  const double minimum_buffer = (c.samples_per_insert + c.dqn.batch_size) / 2.0 + 1.0;
+  table_options.rate_limiter.error_buffer =
+      c.error_buffer > 0 ? c.error_buffer : c.samples_per_insert + c.dqn.batch_size;
+  if (table_options.rate_limiter.error_buffer < minimum_buffer) {
+    throw core::ConfigError(args.config + ": dqn.error_buffer must be at least (samples_per_insert + batch_size) / 2 + 1 = " +
+                            std::to_string(minimum_buffer) + " or whole batches could deadlock");
+  }
+  replay::Table table(table_options);
+  learner::Dqn dqn(q, c.dqn);
+  actor::QActor actor(*venv, q, c.dqn.dueling, c.seed);
+  std::vector<replay::NStepBuilder> streams(static_cast<std::size_t>(c.envs), replay::NStepBuilder(c.n_step, c.dqn.gamma));
+
+  Trainer trainer(c, args.json);
+  const ActFn act = greedy(q, c.dqn.dueling);
+  std::vector<core::EnvStep> steps;
+  std::vector<core::Transition> ready;
+  std::vector<core::SampledItem> batch;
+  std::vector<core::Key> keys;
+  std::vector<double> priorities;
+  learner::DqnStats stats;
+  const double explore_steps = std::max(1.0, static_cast<double>(c.epsilon_fraction) * c.stop_env_steps);
+  auto learn = [&] {  // one gradient step if the rate limiter allows a whole batch
+    batch.clear();
+    if (!table.try_sample(static_cast<std::size_t>(c.dqn.batch_size), batch)) return false;
+    const float progress = static_cast<float>(actor.env_steps()) / static_cast<float>(c.stop_env_steps);
+    stats = dqn.update(batch, progress, keys, priorities);
+    if (c.sampler == "prioritized") table.update_priorities(keys, priorities);
+    return true;
+  };
+  char extra[96] = "";
+  do {
+    const double frac = std::min(1.0, static_cast<double>(actor.env_steps()) / explore_steps);
+    const float epsilon = static_cast<float>(c.epsilon_start + frac * (c.epsilon_end - c.epsilon_start));
+    actor.step(epsilon, steps);
+    ready.clear();
+    for (const core::EnvStep& s : steps) {
+      streams[s.stream].push(s.obs, std::span<const float>(&s.action, 1), s.reward, s.next_obs, s.terminated,
+                             s.truncated, ready);
     }
-    if (c.stop_seconds > 0 && t >= c.stop_seconds) {
-      stop_reason = "seconds";
-      break;
-    }
-    // The target is checked with the full evaluation, the same one that is reported, so a
-    // run never stops on a lucky short evaluation.
-    if (c.stop_target_return && next_eval > 0 && collector.env_steps() >= next_eval) {
-      next_eval += c.eval_every;
-      final_eval = evaluate(policy, c.env_id, c.env_options, c.eval_episodes, c.seed + 1000);
-      if (final_eval.mean >= *c.stop_target_return) {
-        stop_reason = "target_return";
-        break;
+    for (core::Transition& t : ready) {
+      while (!table.try_insert(t)) {
+        if (!learn()) throw std::logic_error("replay rate limiter allows neither insert nor sample");
       }
     }
-  }
-  const double wall = seconds();
-  if (stop_reason != "target_return") {
-    final_eval = evaluate(policy, c.env_id, c.env_options, c.eval_episodes, c.seed + 1000);
-  }
-  target_reached = c.stop_target_return && final_eval.mean >= *c.stop_target_return;
-
+    while (learn()) {
+    }
+    std::snprintf(extra, sizeof extra, "epsilon %.3f  loss %.4f  q %.2f  updates %ld", epsilon, stats.loss,
+                  stats.mean_q, stats.updates);
+  } while (trainer.keep_going(actor.env_steps(), actor.episodes(), actor.recent_returns(), act, extra));
   if (!args.out.empty()) {
-    std::ofstream file(args.out, std::ios::binary);
-    const json meta = {{"env", c.env_id}, {"env_options", c.env_options}, {"algorithm", c.algorithm},
-                       {"env_steps", collector.env_steps()}};
-    policy.save(file, meta.dump());
-    if (!file) throw std::runtime_error(args.out + ": could not write the policy");
+    write_policy(args.out, metadata(c, actor.env_steps()), [&](std::ostream& o) { q.save(o); });
   }
-  const json summary = {{"env", c.env_id},
-                        {"algorithm", c.algorithm},
-                        {"seed", c.seed},
-                        {"env_steps", collector.env_steps()},
-                        {"wall_seconds", wall},
-                        {"episodes", collector.episodes()},
-                        {"stop_reason", stop_reason},
-                        {"eval_mean", final_eval.mean},
-                        {"eval_std", final_eval.std},
-                        {"eval_episodes", final_eval.episodes},
-                        {"target_return", c.stop_target_return ? json(*c.stop_target_return) : json()},
-                        {"target_reached", target_reached}};
+  return trainer.finish(actor.env_steps(), actor.episodes(), act);
+}
+
+int run_train(const TrainArgs& args) {
+  RunConfig c = read_config(args.config, args.overrides);
+  if (args.seed) c.seed = *args.seed;
+  const json summary = c.algorithm == "dqn" ? train_dqn(c, args) : train_ppo(c, args);
   if (args.json) {
     std::cout << summary.dump() << std::endl;
   } else {
     std::printf("%s %s: %ld env steps in %.1f s; deterministic evaluation %.1f ± %.1f over %d episodes\n",
-                c.env_id.c_str(), c.algorithm.c_str(), collector.env_steps(), wall, final_eval.mean,
-                final_eval.std, final_eval.episodes);
+                c.env_id.c_str(), c.algorithm.c_str(), summary["env_steps"].get<long>(),
+                summary["wall_seconds"].get<double>(), summary["eval_mean"].get<double>(),
+                summary["eval_std"].get<double>(), summary["eval_episodes"].get<int>());
   }
   return 0;
 }
@@ -231,18 +417,23 @@ struct EvalArgs {
 int run_eval(const EvalArgs& args) {
   std::ifstream file(args.checkpoint, std::ios::binary);
   if (!file) throw std::runtime_error(args.checkpoint + ": cannot be read");
-  std::string meta_text;
-  core::ActorCritic policy = [&] {
-    try {
-      return core::ActorCritic::load(file, meta_text);
-    } catch (const std::exception& e) {
-      throw std::runtime_error(args.checkpoint + ": " + e.what());
+  json meta;
+  std::unique_ptr<core::ActorCritic> policy;
+  std::unique_ptr<core::nn::Mlp<float>> q;
+  try {
+    meta = json::parse(core::read_checkpoint_header(file));
+    if (meta.at("algorithm") == "dqn") {
+      q = std::make_unique<core::nn::Mlp<float>>(core::nn::Mlp<float>::load(file));
+    } else {
+      policy = std::make_unique<core::ActorCritic>(core::ActorCritic::load(file));
     }
-  }();
-  const json meta = json::parse(meta_text);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(args.checkpoint + ": " + e.what());
+  }
   const std::string env_id = meta.at("env").get<std::string>();
   const auto options = meta.at("env_options").get<std::vector<std::string>>();
-  const EvalResult r = evaluate(policy, env_id, options, args.episodes, args.seed + 2000);
+  const ActFn act = q ? greedy(*q, meta.value("dueling", false)) : greedy(*policy);
+  const EvalResult r = evaluate(act, env_id, options, args.episodes, args.seed + 2000);
   if (args.json) {
     std::cout << json{{"env", env_id}, {"eval_mean", r.mean}, {"eval_std", r.std}, {"eval_episodes", r.episodes}}.dump()
               << std::endl;

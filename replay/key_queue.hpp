@@ -5,9 +5,11 @@
 #include <deque>
 #include <unordered_set>
 
-#include "replay/item.hpp"
+#include "core/transition.hpp"
 
 namespace ddsrl::replay {
+
+using core::Key;
 
 class KeyQueue {
  public:

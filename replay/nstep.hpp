@@ -11,9 +11,11 @@
 #include <span>
 #include <vector>
 
-#include "replay/item.hpp"
+#include "core/transition.hpp"
 
 namespace ddsrl::replay {
+
+using core::Transition;
 
 class NStepBuilder {
  public:

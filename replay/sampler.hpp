@@ -14,10 +14,12 @@
 #include <unordered_map>
 #include <vector>
 
-#include "replay/item.hpp"
+#include "core/transition.hpp"
 #include "replay/key_queue.hpp"
 
 namespace ddsrl::replay {
+
+using core::Key;
 
 struct Sample {
   Key key = 0;

@@ -18,12 +18,15 @@
 #include <string>
 #include <vector>
 
-#include "replay/item.hpp"
+#include "core/transition.hpp"
 #include "replay/rate_limiter.hpp"
 #include "replay/remover.hpp"
 #include "replay/sampler.hpp"
 
 namespace ddsrl::replay {
+
+using core::SampledItem;
+using core::Transition;
 
 struct TableOptions {
   std::string name = "replay";
@@ -33,13 +36,6 @@ struct TableOptions {
   int max_times_sampled = 0;        // remove an item after this many samples; 0 = never
   RateLimiterOptions rate_limiter;
   std::uint64_t seed = 0;
-};
-
-struct SampledItem {
-  Key key = 0;
-  double probability = 0.0;  // of this item being picked, for importance weights
-  std::int64_t table_size = 0;
-  Transition item;
 };
 
 class Table {

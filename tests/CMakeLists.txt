@@ -27,6 +27,7 @@ ddsrl_test(idl_test SOURCES idl/idl_test.cpp LIBS ddsrl_idl)
 ddsrl_test(nn_test SOURCES core/nn_test.cpp LIBS ddsrl_core)
 ddsrl_test(config_test SOURCES core/config_test.cpp LIBS ddsrl_core)
 ddsrl_test(gae_test SOURCES learner/gae_test.cpp LIBS ddsrl_learner)
+ddsrl_test(dqn_test SOURCES learner/dqn_test.cpp LIBS ddsrl_learner)
 ddsrl_test(replay_test SOURCES replay/replay_test.cpp LIBS ddsrl_replay)
 
 # The Gymnasium reference traces, through the real binary and the checker shipped beside them.
@@ -53,3 +54,7 @@ add_test(NAME learning_pendulum_ppo
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
                  ${PROJECT_SOURCE_DIR}/deploy/configs/pendulum_ppo.yaml 2 -250)
 set_tests_properties(learning_pendulum_ppo PROPERTIES TIMEOUT 120)
+add_test(NAME learning_cartpole_dqn
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
+                 ${PROJECT_SOURCE_DIR}/deploy/configs/cartpole_dqn.yaml 1 475)
+set_tests_properties(learning_cartpole_dqn PROPERTIES TIMEOUT 180)

@@ -14,6 +14,7 @@
 #include "replay/table.hpp"
 
 using namespace ddsrl::replay;
+using ddsrl::core::Key;
 
 namespace {
 Transition item(float v) { return Transition{{v}, {0.0f}, v, {v + 1}, 0.99f}; }
