@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "fleet/bench_nn.hpp"
 #include "fleet/env_commands.hpp"
 #include "fleet/train_command.hpp"
 
@@ -11,6 +12,7 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   ddsrl::fleet::add_env_commands(app, exit_code);
   ddsrl::fleet::add_train_commands(app, exit_code);
+  ddsrl::fleet::add_bench_commands(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
