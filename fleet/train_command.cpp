@@ -19,6 +19,7 @@
 #include "core/config.hpp"
 #include "core/policy.hpp"
 #include "envs/registry.hpp"
+#include "learner/a2c.hpp"
 #include "learner/dqn.hpp"
 #include "learner/ppo.hpp"
 #include "replay/nstep.hpp"
@@ -42,8 +43,9 @@ struct RunConfig {
   int eval_episodes = 20;
   long eval_every = 0;
   core::PolicySpec policy;
-  int n_steps = 32;
+  int n_steps = 32;  // rollout length per env, from the ppo or a2c section
   learner::PpoConfig ppo;
+  learner::A2cConfig a2c;
   // DQN: the learner's settings and the replay and exploration around it.
   learner::DqnConfig dqn;
   int n_step = 1;
@@ -63,7 +65,7 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   RunConfig c;
   c.env_id = root.required_text("env");
   for (const auto& [k, v] : root.string_map("env_options")) c.env_options.push_back(k + "=" + v);
-  c.algorithm = root.choice("algorithm", "ppo", {"ppo", "dqn"});
+  c.algorithm = root.choice("algorithm", "ppo", {"ppo", "a2c", "dqn"});
   const bool dqn = c.algorithm == "dqn";
   c.seed = static_cast<std::uint64_t>(root.integer("seed", 1, 0, 1L << 62));
   c.envs = static_cast<int>(root.integer("envs", 8, 1, 4096));
@@ -88,7 +90,7 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
 
   core::ConfigNode& p = root.child("ppo");
   learner::PpoConfig& o = c.ppo;
-  c.n_steps = static_cast<int>(p.integer("n_steps", 32, 1, 1 << 20));
+  const long ppo_steps = p.integer("n_steps", 32, 1, 1 << 20);
   o.gamma = static_cast<float>(p.number("gamma", o.gamma, 0, 1));
   o.gae_lambda = static_cast<float>(p.number("gae_lambda", o.gae_lambda, 0, 1));
   o.epochs = static_cast<int>(p.integer("epochs", o.epochs, 1, 10000));
@@ -104,6 +106,22 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   o.normalize_advantage = p.flag("normalize_advantage", o.normalize_advantage);
   o.target_kl = static_cast<float>(p.number("target_kl", o.target_kl, -1, 100));
   o.adam_eps = static_cast<float>(p.number("adam_eps", o.adam_eps, 1e-12, 1));
+
+  core::ConfigNode& a = root.child("a2c");
+  learner::A2cConfig& ac = c.a2c;
+  const long a2c_steps = a.integer("n_steps", 5, 1, 1 << 20);
+  ac.gamma = static_cast<float>(a.number("gamma", ac.gamma, 0, 1));
+  ac.gae_lambda = static_cast<float>(a.number("gae_lambda", ac.gae_lambda, 0, 1));
+  ac.ent_coef = static_cast<float>(a.number("ent_coef", ac.ent_coef, 0, 10));
+  ac.vf_coef = static_cast<float>(a.number("vf_coef", ac.vf_coef, 0, 100));
+  ac.max_grad_norm = static_cast<float>(a.number("max_grad_norm", ac.max_grad_norm, 1e-9, 1e9));
+  ac.learning_rate = static_cast<float>(a.number("learning_rate", ac.learning_rate, 1e-12, 10));
+  ac.anneal_lr = a.flag("anneal_lr", ac.anneal_lr);
+  ac.normalize_advantage = a.flag("normalize_advantage", ac.normalize_advantage);
+  ac.use_rmsprop = a.choice("optimizer", "rmsprop", {"rmsprop", "adam"}) == "rmsprop";
+  ac.rms_alpha = static_cast<float>(a.number("rms_alpha", ac.rms_alpha, 0, 1));
+  ac.rms_eps = static_cast<float>(a.number("rms_eps", ac.rms_eps, 1e-12, 1));
+  c.n_steps = static_cast<int>(c.algorithm == "a2c" ? a2c_steps : ppo_steps);
 
   core::ConfigNode& q = root.child("dqn");
   learner::DqnConfig& l = c.dqn;
@@ -281,7 +299,8 @@ void write_policy(const std::string& path, const json& meta, const std::function
   if (!file) throw std::runtime_error(path + ": could not write the policy");
 }
 
-json train_ppo(RunConfig& c, const TrainArgs& args) {
+// PPO and A2C: an actor collecting rollouts and a learner updating on each.
+json train_on_policy(RunConfig& c, const TrainArgs& args) {
   auto venv = envs::make_vector_env(c.env_id, c.envs, envs::EnvOptions::parse(c.env_id, c.env_options));
   const envs::EnvSpec& spec = venv->spec();
   c.policy.obs_dim = spec.observation_space.flat_size();
@@ -292,17 +311,28 @@ json train_ppo(RunConfig& c, const TrainArgs& args) {
 
   core::ActorCritic policy(c.policy, c.seed);
   actor::RolloutCollector collector(*venv, policy, c.n_steps, c.seed);
-  learner::Ppo ppo(policy, c.ppo, c.seed + 1);
+  std::unique_ptr<learner::Ppo> ppo;
+  std::unique_ptr<learner::A2c> a2c;
+  if (c.algorithm == "a2c") {
+    a2c = std::make_unique<learner::A2c>(policy, c.a2c);
+  } else {
+    ppo = std::make_unique<learner::Ppo>(policy, c.ppo, c.seed + 1);
+  }
   core::Rollout rollout;
   Trainer trainer(c, args.json);
   const ActFn act = greedy(policy);
   char extra[96] = "";
   do {
     collector.collect(rollout);
-    const float progress = 1.0f - static_cast<float>(collector.env_steps() - rollout.size()) /
-                                      static_cast<float>(c.stop_env_steps);
-    const learner::PpoStats stats = ppo.update(rollout, std::max(progress, 0.0f));
-    std::snprintf(extra, sizeof extra, "entropy %.3f  kl %.4f", stats.entropy, stats.approx_kl);
+    const float progress = std::max(0.0f, 1.0f - static_cast<float>(collector.env_steps() - rollout.size()) /
+                                                     static_cast<float>(c.stop_env_steps));
+    if (ppo) {
+      const learner::PpoStats stats = ppo->update(rollout, progress);
+      std::snprintf(extra, sizeof extra, "entropy %.3f  kl %.4f", stats.entropy, stats.approx_kl);
+    } else {
+      const learner::A2cStats stats = a2c->update(rollout, progress);
+      std::snprintf(extra, sizeof extra, "entropy %.3f  value loss %.4f", stats.entropy, stats.value_loss);
+    }
   } while (trainer.keep_going(collector.env_steps(), collector.episodes(), collector.recent_returns(), act, extra));
   if (!args.out.empty()) {
     write_policy(args.out, metadata(c, collector.env_steps()), [&](std::ostream& o) { policy.save(o); });
@@ -395,7 +425,7 @@ json train_dqn(RunConfig& c, const TrainArgs& args) {
 int run_train(const TrainArgs& args) {
   RunConfig c = read_config(args.config, args.overrides);
   if (args.seed) c.seed = *args.seed;
-  const json summary = c.algorithm == "dqn" ? train_dqn(c, args) : train_ppo(c, args);
+  const json summary = c.algorithm == "dqn" ? train_dqn(c, args) : train_on_policy(c, args);
   if (args.json) {
     std::cout << summary.dump() << std::endl;
   } else {

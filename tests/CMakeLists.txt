@@ -58,3 +58,7 @@ add_test(NAME learning_cartpole_dqn
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
                  ${PROJECT_SOURCE_DIR}/deploy/configs/cartpole_dqn.yaml 1 475)
 set_tests_properties(learning_cartpole_dqn PROPERTIES TIMEOUT 180)
+add_test(NAME learning_cartpole_a2c
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
+                 ${PROJECT_SOURCE_DIR}/deploy/configs/cartpole_a2c.yaml 1 475)
+set_tests_properties(learning_cartpole_a2c PROPERTIES TIMEOUT 180)

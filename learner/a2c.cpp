@@ -1,0 +1,100 @@
+#include "learner/a2c.hpp"
+
+#include <cmath>
+
+#include "core/nn/distributions.hpp"
+#include "learner/gae.hpp"
+
+namespace ddsrl::learner {
+
+namespace nn = core::nn;
+using Matrix = Eigen::MatrixXf;
+using Vector = Eigen::VectorXf;
+
+void A2c::Optimizer::step(Eigen::Ref<Vector> params, const Eigen::Ref<const Vector>& grad, float lr) {
+  if (rms) {
+    rms->step(params, grad, lr);
+  } else {
+    adam->step(params, grad, lr);
+  }
+}
+
+A2c::Optimizer A2c::make_optimizer(Eigen::Index size) const {
+  Optimizer o;
+  if (config_.use_rmsprop) {
+    o.rms = std::make_unique<nn::RmsProp>(size, nn::RmsPropOptions{config_.learning_rate, config_.rms_alpha, config_.rms_eps});
+  } else {
+    o.adam = std::make_unique<nn::Adam>(size, nn::AdamOptions{config_.learning_rate});
+  }
+  return o;
+}
+
+A2c::A2c(core::ActorCritic& policy, A2cConfig config)
+    : policy_(policy),
+      config_(config),
+      pi_opt_(make_optimizer(policy.policy().num_params())),
+      log_std_opt_(make_optimizer(policy.log_std().size())),
+      vf_opt_(make_optimizer(policy.value_net().num_params())) {}
+
+A2cStats A2c::update(const core::Rollout& r, float progress_remaining) {
+  const A2cConfig& c = config_;
+  compute_gae(r, c.gamma, c.gae_lambda, advantages_);
+  const Vector returns = advantages_ + r.value;
+  Vector adv = advantages_;
+  const int n = r.size();
+  if (c.normalize_advantage && n > 1) {
+    const float mean = adv.mean();
+    adv = (adv.array() - mean) / (std::sqrt((adv.array() - mean).square().mean()) + 1e-8f);
+  }
+  nn::Mlp<float>& pi = policy_.policy();
+  nn::Mlp<float>& vf = policy_.value_net();
+  nn::Mlp<float>::Cache pi_cache, vf_cache;
+  const bool discrete = policy_.spec().discrete;
+
+  // Policy: d/dlogp of -mean(logp A) is -A / n; entropy bonus -ent_coef mean(H).
+  const Vector w = -adv / static_cast<float>(n);
+  Vector pi_grad = Vector::Zero(pi.num_params()), ls_grad = Vector::Zero(policy_.log_std().size());
+  const Matrix& out = pi.forward(r.obs, pi_cache);
+  A2cStats stats;
+  if (discrete) {
+    Matrix logp, dlogits;
+    nn::log_softmax<float>(out, logp);
+    const Vector lp = nn::categorical_log_prob<float>(logp, r.discrete_actions);
+    const Vector h = nn::categorical_entropy<float>(logp);
+    stats.policy_loss = -(lp.array() * adv.array()).mean();
+    stats.entropy = h.mean();
+    nn::categorical_grad<float>(logp, r.discrete_actions, w, Vector::Constant(n, -c.ent_coef / n), dlogits);
+    pi.backward(pi_cache, dlogits, pi_grad);
+  } else {
+    Matrix dmean;
+    Vector dlog_std;
+    const Vector lp = nn::gaussian_log_prob<float>(out, policy_.log_std(), r.continuous_actions);
+    stats.policy_loss = -(lp.array() * adv.array()).mean();
+    stats.entropy = nn::gaussian_entropy<float>(policy_.log_std());
+    nn::gaussian_grad<float>(out, policy_.log_std(), r.continuous_actions, w, dmean, dlog_std);
+    pi.backward(pi_cache, dmean, pi_grad);
+    ls_grad = dlog_std.array() - c.ent_coef;
+  }
+
+  // Value: vf_coef mean((V - R)^2), as SB3 writes it (no 1/2).
+  const Matrix& v = vf.forward(r.obs, vf_cache);
+  const Matrix dv = (2.0f * c.vf_coef / n) * (v - returns.transpose());
+  stats.value_loss = (v.transpose() - returns).squaredNorm() / n;
+  Vector vf_grad = Vector::Zero(vf.num_params());
+  vf.backward(vf_cache, dv, vf_grad);
+
+  const float norm = std::sqrt(pi_grad.squaredNorm() + ls_grad.squaredNorm() + vf_grad.squaredNorm());
+  if (norm > c.max_grad_norm && norm > 0.0f) {
+    const float scale = c.max_grad_norm / norm;
+    pi_grad *= scale;
+    ls_grad *= scale;
+    vf_grad *= scale;
+  }
+  const float lr = c.anneal_lr ? c.learning_rate * progress_remaining : c.learning_rate;
+  pi_opt_.step(pi.params(), pi_grad, lr);
+  vf_opt_.step(vf.params(), vf_grad, lr);
+  if (!discrete) log_std_opt_.step(policy_.log_std(), ls_grad, lr);
+  return stats;
+}
+
+}  // namespace ddsrl::learner
