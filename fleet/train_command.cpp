@@ -22,6 +22,7 @@
 #include "learner/a2c.hpp"
 #include "learner/dqn.hpp"
 #include "learner/ppo.hpp"
+#include "learner/trpo.hpp"
 #include "replay/nstep.hpp"
 #include "replay/table.hpp"
 
@@ -46,6 +47,7 @@ struct RunConfig {
   int n_steps = 32;  // rollout length per env, from the ppo or a2c section
   learner::PpoConfig ppo;
   learner::A2cConfig a2c;
+  learner::TrpoConfig trpo;
   // DQN: the learner's settings and the replay and exploration around it.
   learner::DqnConfig dqn;
   int n_step = 1;
@@ -65,7 +67,7 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   RunConfig c;
   c.env_id = root.required_text("env");
   for (const auto& [k, v] : root.string_map("env_options")) c.env_options.push_back(k + "=" + v);
-  c.algorithm = root.choice("algorithm", "ppo", {"ppo", "a2c", "dqn"});
+  c.algorithm = root.choice("algorithm", "ppo", {"ppo", "a2c", "trpo", "dqn"});
   const bool dqn = c.algorithm == "dqn";
   c.seed = static_cast<std::uint64_t>(root.integer("seed", 1, 0, 1L << 62));
   c.envs = static_cast<int>(root.integer("envs", 8, 1, 4096));
@@ -121,7 +123,21 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   ac.use_rmsprop = a.choice("optimizer", "rmsprop", {"rmsprop", "adam"}) == "rmsprop";
   ac.rms_alpha = static_cast<float>(a.number("rms_alpha", ac.rms_alpha, 0, 1));
   ac.rms_eps = static_cast<float>(a.number("rms_eps", ac.rms_eps, 1e-12, 1));
-  c.n_steps = static_cast<int>(c.algorithm == "a2c" ? a2c_steps : ppo_steps);
+  core::ConfigNode& t = root.child("trpo");
+  learner::TrpoConfig& tc = c.trpo;
+  const long trpo_steps = t.integer("n_steps", 512, 1, 1 << 20);
+  tc.gamma = static_cast<float>(t.number("gamma", tc.gamma, 0, 1));
+  tc.gae_lambda = static_cast<float>(t.number("gae_lambda", tc.gae_lambda, 0, 1));
+  tc.max_kl = static_cast<float>(t.number("max_kl", tc.max_kl, 1e-9, 10));
+  tc.cg_iterations = static_cast<int>(t.integer("cg_iterations", tc.cg_iterations, 1, 1000));
+  tc.cg_damping = static_cast<float>(t.number("cg_damping", tc.cg_damping, 0, 10));
+  tc.line_search_shrink = static_cast<float>(t.number("line_search_shrink", tc.line_search_shrink, 0.01, 0.99));
+  tc.line_search_steps = static_cast<int>(t.integer("line_search_steps", tc.line_search_steps, 1, 100));
+  tc.critic_epochs = static_cast<int>(t.integer("critic_epochs", tc.critic_epochs, 0, 10000));
+  tc.critic_minibatch = static_cast<int>(t.integer("critic_minibatch", tc.critic_minibatch, 1, 1 << 24));
+  tc.critic_learning_rate = static_cast<float>(t.number("critic_learning_rate", tc.critic_learning_rate, 1e-12, 10));
+  tc.normalize_advantage = t.flag("normalize_advantage", tc.normalize_advantage);
+  c.n_steps = static_cast<int>(c.algorithm == "a2c" ? a2c_steps : c.algorithm == "trpo" ? trpo_steps : ppo_steps);
 
   core::ConfigNode& q = root.child("dqn");
   learner::DqnConfig& l = c.dqn;
@@ -299,7 +315,7 @@ void write_policy(const std::string& path, const json& meta, const std::function
   if (!file) throw std::runtime_error(path + ": could not write the policy");
 }
 
-// PPO and A2C: an actor collecting rollouts and a learner updating on each.
+// PPO, A2C and TRPO: an actor collecting rollouts and a learner updating on each.
 json train_on_policy(RunConfig& c, const TrainArgs& args) {
   auto venv = envs::make_vector_env(c.env_id, c.envs, envs::EnvOptions::parse(c.env_id, c.env_options));
   const envs::EnvSpec& spec = venv->spec();
@@ -313,8 +329,11 @@ json train_on_policy(RunConfig& c, const TrainArgs& args) {
   actor::RolloutCollector collector(*venv, policy, c.n_steps, c.seed);
   std::unique_ptr<learner::Ppo> ppo;
   std::unique_ptr<learner::A2c> a2c;
+  std::unique_ptr<learner::Trpo> trpo;
   if (c.algorithm == "a2c") {
     a2c = std::make_unique<learner::A2c>(policy, c.a2c);
+  } else if (c.algorithm == "trpo") {
+    trpo = std::make_unique<learner::Trpo>(policy, c.trpo, c.seed + 1);
   } else {
     ppo = std::make_unique<learner::Ppo>(policy, c.ppo, c.seed + 1);
   }
@@ -329,9 +348,13 @@ json train_on_policy(RunConfig& c, const TrainArgs& args) {
     if (ppo) {
       const learner::PpoStats stats = ppo->update(rollout, progress);
       std::snprintf(extra, sizeof extra, "entropy %.3f  kl %.4f", stats.entropy, stats.approx_kl);
-    } else {
+    } else if (a2c) {
       const learner::A2cStats stats = a2c->update(rollout, progress);
       std::snprintf(extra, sizeof extra, "entropy %.3f  value loss %.4f", stats.entropy, stats.value_loss);
+    } else {
+      const learner::TrpoStats stats = trpo->update(rollout);
+      std::snprintf(extra, sizeof extra, "kl %.4f  gain %.4f  shrinks %d", stats.kl, stats.surrogate_gain,
+                    stats.line_search_steps);
     }
   } while (trainer.keep_going(collector.env_steps(), collector.episodes(), collector.recent_returns(), act, extra));
   if (!args.out.empty()) {

@@ -28,6 +28,7 @@ ddsrl_test(nn_test SOURCES core/nn_test.cpp LIBS ddsrl_core)
 ddsrl_test(config_test SOURCES core/config_test.cpp LIBS ddsrl_core)
 ddsrl_test(gae_test SOURCES learner/gae_test.cpp LIBS ddsrl_learner)
 ddsrl_test(dqn_test SOURCES learner/dqn_test.cpp LIBS ddsrl_learner)
+ddsrl_test(trpo_test SOURCES learner/trpo_test.cpp LIBS ddsrl_learner ddsrl_actor)
 ddsrl_test(replay_test SOURCES replay/replay_test.cpp LIBS ddsrl_replay)
 
 # The Gymnasium reference traces, through the real binary and the checker shipped beside them.
@@ -62,3 +63,7 @@ add_test(NAME learning_cartpole_a2c
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
                  ${PROJECT_SOURCE_DIR}/deploy/configs/cartpole_a2c.yaml 1 475)
 set_tests_properties(learning_cartpole_a2c PROPERTIES TIMEOUT 180)
+add_test(NAME learning_cartpole_trpo
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
+                 ${PROJECT_SOURCE_DIR}/deploy/configs/cartpole_trpo.yaml 2 475)
+set_tests_properties(learning_cartpole_trpo PROPERTIES TIMEOUT 180)

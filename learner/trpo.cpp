@@ -1,0 +1,173 @@
+#include "learner/trpo.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "core/nn/distributions.hpp"
+#include "learner/gae.hpp"
+
+namespace ddsrl::learner {
+
+namespace nn = core::nn;
+using Matrix = Eigen::MatrixXf;
+using Vector = Eigen::VectorXf;
+
+Trpo::Trpo(core::ActorCritic& policy, TrpoConfig config, std::uint64_t seed)
+    : policy_(policy),
+      config_(config),
+      rng_(seed),
+      critic_opt_(policy.value_net().num_params(), {config.critic_learning_rate}) {}
+
+Vector Trpo::get_params() const {
+  const auto& pi = policy_.policy().params();
+  Vector theta(pi.size() + policy_.log_std().size());
+  theta << pi, policy_.log_std();
+  return theta;
+}
+
+void Trpo::set_params(const Vector& theta) {
+  const Eigen::Index n = policy_.policy().num_params();
+  policy_.policy().params() = theta.head(n);
+  policy_.log_std() = theta.tail(theta.size() - n);
+}
+
+void Trpo::surrogate_and_kl(const core::Rollout& r, const Vector& adv, double& surrogate, double& kl) {
+  nn::Mlp<float>::Cache cache;
+  const Matrix& out = policy_.policy().forward(r.obs, cache);
+  Vector logp_new;
+  if (policy_.spec().discrete) {
+    Matrix logp;
+    nn::log_softmax<float>(out, logp);
+    logp_new = nn::categorical_log_prob<float>(logp, r.discrete_actions);
+    kl = nn::categorical_kl<float>(old_logp_, logp).mean();
+  } else {
+    logp_new = nn::gaussian_log_prob<float>(out, policy_.log_std(), r.continuous_actions);
+    kl = nn::gaussian_kl<float>(old_out_, old_log_std_, out, policy_.log_std()).mean();
+  }
+  surrogate = ((logp_new - r.log_prob).array().exp() * adv.array()).mean();
+}
+
+void Trpo::fisher_vector_product(const Vector& v, Vector& out) {
+  nn::Mlp<float>& pi = policy_.policy();
+  const Eigen::Index np = pi.num_params(), n = old_out_.cols();
+  Matrix jv, mjv;
+  pi.jvp(cache_, v.head(np), jv);
+  if (policy_.spec().discrete) {
+    nn::categorical_fisher_apply<float>(old_logp_, jv, mjv);
+  } else {
+    const Vector inv_var = (-2 * old_log_std_).array().exp();
+    mjv = jv.array().colwise() * inv_var.array();
+  }
+  mjv /= static_cast<float>(n);
+  out = Vector::Zero(v.size());
+  Vector pi_part = Vector::Zero(np);
+  pi.backward(cache_, mjv, pi_part);
+  out.head(np) = pi_part;
+  // The Fisher of a Gaussian w.r.t. log_std is 2 per dimension (the same for every state).
+  if (!policy_.spec().discrete) out.tail(v.size() - np) = 2.0f * v.tail(v.size() - np);
+  out += config_.cg_damping * v;
+}
+
+TrpoStats Trpo::update(const core::Rollout& r) {
+  const TrpoConfig& c = config_;
+  Vector adv;
+  compute_gae(r, c.gamma, c.gae_lambda, adv);
+  const Vector returns = adv + r.value;
+  if (c.normalize_advantage && adv.size() > 1) {
+    const float mean = adv.mean();
+    adv = (adv.array() - mean) / (std::sqrt((adv.array() - mean).square().mean()) + 1e-8f);
+  }
+  const int n = r.size();
+  nn::Mlp<float>& pi = policy_.policy();
+  const Eigen::Index np = pi.num_params();
+  const bool discrete = policy_.spec().discrete;
+
+  // The old distribution and the surrogate's gradient at theta_old (ratio = 1 there, so
+  // grad L = mean(grad log pi * A)).
+  old_out_ = pi.forward(r.obs, cache_);
+  old_log_std_ = policy_.log_std();
+  const Vector w = adv / static_cast<float>(n);
+  Vector g = Vector::Zero(np + old_log_std_.size());
+  Vector pi_grad = Vector::Zero(np);
+  if (discrete) {
+    Matrix dlogits;
+    nn::log_softmax<float>(old_out_, old_logp_);
+    nn::categorical_grad<float>(old_logp_, r.discrete_actions, w, Vector::Zero(n), dlogits);
+    pi.backward(cache_, dlogits, pi_grad);
+  } else {
+    Matrix dmean;
+    Vector dlog_std;
+    nn::gaussian_grad<float>(old_out_, old_log_std_, r.continuous_actions, w, dmean, dlog_std);
+    pi.backward(cache_, dmean, pi_grad);
+    g.tail(old_log_std_.size()) = dlog_std;
+  }
+  g.head(np) = pi_grad;
+
+  // Conjugate gradient on F x = g.
+  Vector x = Vector::Zero(g.size()), res = g, p = g, fp;
+  double rr = res.squaredNorm();
+  for (int i = 0; i < c.cg_iterations && rr > 1e-10; ++i) {
+    fisher_vector_product(p, fp);
+    const double alpha = rr / std::max(1e-12, static_cast<double>(p.dot(fp)));
+    x += static_cast<float>(alpha) * p;
+    res -= static_cast<float>(alpha) * fp;
+    const double rr_new = res.squaredNorm();
+    p = res + static_cast<float>(rr_new / rr) * p;
+    rr = rr_new;
+  }
+  fisher_vector_product(x, fp);
+  const double xfx = std::max(1e-12, static_cast<double>(x.dot(fp)));
+  const Vector full_step = static_cast<float>(std::sqrt(2.0 * c.max_kl / xfx)) * x;
+
+  // Backtracking line search within the trust region.
+  const Vector theta_old = get_params();
+  double surrogate_old = 0, kl = 0;
+  surrogate_and_kl(r, adv, surrogate_old, kl);
+  TrpoStats stats;
+  stats.line_search_steps = -1;
+  double scale = 1.0;
+  for (int k = 0; k < c.line_search_steps; ++k, scale *= c.line_search_shrink) {
+    set_params(theta_old + static_cast<float>(scale) * full_step);
+    double surrogate_new = 0;
+    surrogate_and_kl(r, adv, surrogate_new, kl);
+    if (kl <= c.max_kl && surrogate_new > surrogate_old && std::isfinite(surrogate_new)) {
+      stats.line_search_steps = k;
+      stats.kl = static_cast<float>(kl);
+      stats.surrogate_gain = static_cast<float>(surrogate_new - surrogate_old);
+      break;
+    }
+  }
+  if (stats.line_search_steps < 0) set_params(theta_old);
+
+  // Critic: minibatch regression of V on the returns, mean((V - R)^2).
+  nn::Mlp<float>& vf = policy_.value_net();
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  const int mb = std::min(c.critic_minibatch, n);
+  Matrix obs(r.obs.rows(), mb), dv(1, mb);
+  Vector target(mb), grad(vf.num_params());
+  nn::Mlp<float>::Cache vcache;
+  double loss = 0;
+  int batches = 0;
+  for (int epoch = 0; epoch < c.critic_epochs; ++epoch) {
+    std::shuffle(order.begin(), order.end(), rng_);
+    for (int start = 0; start + mb <= n; start += mb) {
+      for (int j = 0; j < mb; ++j) {
+        obs.col(j) = r.obs.col(order[start + j]);
+        target[j] = returns[order[start + j]];
+      }
+      const Matrix& v = vf.forward(obs, vcache);
+      dv = (2.0f / mb) * (v - target.transpose());
+      loss += (v.transpose() - target).squaredNorm() / mb;
+      ++batches;
+      grad.setZero();
+      vf.backward(vcache, dv, grad);
+      critic_opt_.step(vf.params(), grad);
+    }
+  }
+  stats.value_loss = batches > 0 ? static_cast<float>(loss / batches) : 0.0f;
+  return stats;
+}
+
+}  // namespace ddsrl::learner
