@@ -1,5 +1,7 @@
 #include "actor/rollout_collector.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace ddsrl::actor {
@@ -13,6 +15,14 @@ RolloutCollector::RolloutCollector(envs::VectorEnv& env, core::ActorCritic& poli
     throw std::invalid_argument("policy does not fit environment " + env.spec().id);
   }
   env_.reset(seed);
+}
+
+void RolloutCollector::scale_rewards(float gamma, float clip) {
+  scale_rewards_ = true;
+  reward_gamma_ = gamma;
+  reward_clip_ = clip;
+  return_stats_ = core::ObsNormalizer(1);
+  discounted_return_ = Eigen::VectorXf::Zero(env_.size());
 }
 
 void RolloutCollector::collect(core::Rollout& out) {
@@ -37,9 +47,11 @@ void RolloutCollector::collect(core::Rollout& out) {
 
   using ConstMap = Eigen::Map<const Eigen::MatrixXf>;
   for (int t = 0; t < steps_; ++t) {
-    const ConstMap obs(env_.obs().data(), d, k);
-    out.obs.middleCols(t * k, k) = obs;
-    policy_.act(obs, rng_, false, discrete_, continuous_, log_prob_, value_);
+    const ConstMap raw(env_.obs().data(), d, k);
+    policy_.normalizer().update(raw);
+    policy_.normalizer().normalize(raw, obs_);
+    out.obs.middleCols(t * k, k) = obs_;
+    policy_.act(obs_, rng_, false, discrete_, continuous_, log_prob_, value_);
     out.log_prob.segment(t * k, k) = log_prob_;
     out.value.segment(t * k, k) = value_;
     if (discrete) {
@@ -49,10 +61,18 @@ void RolloutCollector::collect(core::Rollout& out) {
       out.continuous_actions.middleCols(t * k, k) = continuous_;
       env_.step(std::span<const float>(continuous_.data(), static_cast<std::size_t>(continuous_.size())));
     }
+    if (scale_rewards_) {
+      for (int i = 0; i < k; ++i) discounted_return_[i] = reward_gamma_ * discounted_return_[i] + env_.rewards()[i];
+      return_stats_.update(Eigen::Map<const Eigen::MatrixXf>(discounted_return_.data(), 1, k));
+    }
+    const float reward_scale =
+        scale_rewards_ ? static_cast<float>(1.0 / std::sqrt(return_stats_.var()[0] + 1e-8)) : 1.0f;
     int truncated = 0;
     for (int i = 0; i < k; ++i) {
       const int col = t * k + i;
-      out.reward[col] = env_.rewards()[i];
+      out.reward[col] = scale_rewards_ ? std::clamp(env_.rewards()[i] * reward_scale, -reward_clip_, reward_clip_)
+                                       : env_.rewards()[i];
+      if (scale_rewards_ && env_.done(i)) discounted_return_[i] = 0.0f;
       out.terminated[col] = env_.terminated()[i];
       out.truncated[col] = env_.truncated()[i] && !env_.terminated()[i];
       truncated += out.truncated[col];
@@ -63,7 +83,7 @@ void RolloutCollector::collect(core::Rollout& out) {
       }
     }
     if (truncated > 0) {  // bootstrap values of the true final observations
-      final_obs_ = ConstMap(env_.final_obs().data(), d, k);
+      policy_.normalizer().normalize(ConstMap(env_.final_obs().data(), d, k), final_obs_);
       policy_.value(final_obs_, final_value_);
       for (int i = 0; i < k; ++i) {
         if (out.truncated[t * k + i]) out.final_value[t * k + i] = final_value_[i];
@@ -71,7 +91,8 @@ void RolloutCollector::collect(core::Rollout& out) {
     }
     env_steps_ += k;
   }
-  policy_.value(ConstMap(env_.obs().data(), d, k), out.last_value);
+  policy_.normalizer().normalize(ConstMap(env_.obs().data(), d, k), obs_);
+  policy_.value(obs_, out.last_value);
 }
 
 }  // namespace ddsrl::actor

@@ -1,10 +1,13 @@
 // The actor's inner loop for on-policy learning: batched inference over K environments,
-// sampling from the policy, and a Rollout of T steps with everything GAE needs.
+// sampling from the policy, and a Rollout of T steps with everything GAE needs. When the
+// policy normalizes observations, the collector updates its statistics with each raw batch
+// and the rollout holds the normalized observations the policy acted on.
 #pragma once
 
 #include <deque>
 #include <random>
 
+#include "core/obs_normalizer.hpp"
 #include "core/policy.hpp"
 #include "core/rollout.hpp"
 #include "envs/vector_env.hpp"
@@ -15,6 +18,12 @@ class RolloutCollector {
  public:
   // `env` and `policy` must outlive the collector; env.reset() is called here with `seed`.
   RolloutCollector(envs::VectorEnv& env, core::ActorCritic& policy, int steps, std::uint64_t seed);
+
+  // Scale the rollout's rewards by the running standard deviation of the discounted return
+  // (Stable-Baselines3's VecNormalize(norm_reward=True)), clipped to [-clip, clip]: keeps the
+  // value loss from swamping a shared gradient-norm clip when returns are large. Episode
+  // returns reported by recent_returns() stay unscaled.
+  void scale_rewards(float gamma, float clip = 10.0f);
 
   // Steps every env `steps` times with the current policy and fills `out`.
   void collect(core::Rollout& out);
@@ -31,9 +40,13 @@ class RolloutCollector {
   std::mt19937_64 rng_;
   long env_steps_ = 0, episodes_ = 0;
   std::deque<double> recent_returns_;
+  bool scale_rewards_ = false;
+  float reward_gamma_ = 0.99f, reward_clip_ = 10.0f;
+  core::ObsNormalizer return_stats_;  // of the discounted return, dimension 1
+  Eigen::VectorXf discounted_return_;
   // Scratch, reused across collects.
   std::vector<int> discrete_;
-  Eigen::MatrixXf continuous_, final_obs_;
+  Eigen::MatrixXf continuous_, final_obs_, obs_;
   Eigen::VectorXf log_prob_, value_, final_value_;
 };
 

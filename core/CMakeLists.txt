@@ -5,6 +5,7 @@ add_library(ddsrl_core STATIC
   nn/optimizer.cpp
   policy.cpp
   config.cpp
-  checkpoint.cpp)
+  checkpoint.cpp
+  obs_normalizer.cpp)
 target_include_directories(ddsrl_core PUBLIC ${DDSRL_INCLUDE_ROOT})
 target_link_libraries(ddsrl_core PUBLIC Eigen3::Eigen yaml-cpp)

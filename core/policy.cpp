@@ -37,7 +37,8 @@ ActorCritic::ActorCritic(PolicySpec spec, std::uint64_t seed)
     : spec_(std::move(checked(spec))),
       pi_(mlp_spec(spec_, spec_.action_dim)),
       vf_(mlp_spec(spec_, 1)),
-      log_std_(Vector::Constant(spec_.discrete ? 0 : spec_.action_dim, spec_.init_log_std)) {
+      log_std_(Vector::Constant(spec_.discrete ? 0 : spec_.action_dim, spec_.init_log_std)),
+      normalizer_(spec_.normalize_obs ? ObsNormalizer(spec_.obs_dim) : ObsNormalizer()) {
   std::mt19937_64 rng(seed);
   pi_.init_orthogonal(rng, gains(spec_.hidden.size(), 0.01));
   vf_.init_orthogonal(rng, gains(spec_.hidden.size(), 1.0));
@@ -67,8 +68,12 @@ void ActorCritic::act(const Eigen::Ref<const Matrix>& obs, std::mt19937_64& rng,
   value(obs, value_out);
 }
 
-ActorCritic::ActorCritic(PolicySpec spec, nn::Mlp<float> pi, nn::Mlp<float> vf, Vector log_std)
-    : spec_(std::move(spec)), pi_(std::move(pi)), vf_(std::move(vf)), log_std_(std::move(log_std)) {}
+ActorCritic::ActorCritic(PolicySpec spec, nn::Mlp<float> pi, nn::Mlp<float> vf, Vector log_std, ObsNormalizer normalizer)
+    : spec_(std::move(spec)),
+      pi_(std::move(pi)),
+      vf_(std::move(vf)),
+      log_std_(std::move(log_std)),
+      normalizer_(std::move(normalizer)) {}
 
 namespace {
 constexpr char kPolicyMagic[8] = {'d', 'd', 's', 'r', 'l', 'p', 'o', 'l'};
@@ -92,6 +97,7 @@ void ActorCritic::save(std::ostream& out) const {
   vf_.save(out);
   write_u32(out, static_cast<std::uint32_t>(log_std_.size()));
   out.write(reinterpret_cast<const char*>(log_std_.data()), static_cast<std::streamsize>(sizeof(float) * log_std_.size()));
+  normalizer_.save(out);
 }
 
 ActorCritic ActorCritic::load(std::istream& in) {
@@ -118,6 +124,8 @@ ActorCritic ActorCritic::load(std::istream& in) {
   if (!in.read(reinterpret_cast<char*>(log_std.data()), static_cast<std::streamsize>(sizeof(float) * n))) {
     throw std::runtime_error("policy file truncated");
   }
+  ObsNormalizer normalizer = ObsNormalizer::load(in);
+  spec.normalize_obs = normalizer.enabled();
   spec.obs_dim = pi.input_size();
   spec.action_dim = pi.output_size();
   spec.hidden.assign(pi.spec().sizes.begin() + 1, pi.spec().sizes.end() - 1);
@@ -126,7 +134,10 @@ ActorCritic ActorCritic::load(std::istream& in) {
       (!spec.discrete && n != static_cast<std::uint32_t>(spec.action_dim))) {
     throw std::runtime_error("policy file networks do not fit together");
   }
-  return ActorCritic(std::move(spec), std::move(pi), std::move(vf), std::move(log_std));
+  if (normalizer.enabled() && normalizer.dim() != spec.obs_dim) {
+    throw std::runtime_error("policy file's observation statistics do not fit its network");
+  }
+  return ActorCritic(std::move(spec), std::move(pi), std::move(vf), std::move(log_std), std::move(normalizer));
 }
 
 void ActorCritic::value(const Eigen::Ref<const Matrix>& obs, Vector& out) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/nn/mlp.hpp"
+#include "core/obs_normalizer.hpp"
 
 namespace ddsrl::core {
 
@@ -25,6 +26,7 @@ struct PolicySpec {
   nn::Activation activation = nn::Activation::kTanh;
   float init_log_std = 0.0f;
   std::vector<float> action_low, action_high;  // box bounds, for clipping deterministic actions
+  bool normalize_obs = false;  // keep running observation statistics (see ObsNormalizer)
 };
 
 class ActorCritic {
@@ -43,7 +45,12 @@ class ActorCritic {
   Vector& log_std() { return log_std_; }
   const Vector& log_std() const { return log_std_; }
 
-  // For each column of obs: an action (sampled, or the mode when deterministic), its log
+  // The observation statistics (disabled unless spec.normalize_obs). Actors update them with
+  // raw observations and pass normalize()d ones to act(); so do evaluations, without updating.
+  ObsNormalizer& normalizer() { return normalizer_; }
+  const ObsNormalizer& normalizer() const { return normalizer_; }
+
+  // For each column of obs (normalized, when the policy normalizes): an action (sampled, or the mode when deterministic), its log
   // probability and the value estimate. Discrete actions go to `discrete`, box actions to
   // `continuous` (action_dim x B, unclipped: the env clips).
   void act(const Eigen::Ref<const Matrix>& obs, std::mt19937_64& rng, bool deterministic,
@@ -51,17 +58,18 @@ class ActorCritic {
   // Value estimates only.
   void value(const Eigen::Ref<const Matrix>& obs, Vector& out);
 
-  // The spec's action bounds, both networks and log_std, exactly. load() throws
+  // The spec's action bounds, both networks, log_std and the observation statistics, exactly. load() throws
   // std::runtime_error on malformed data.
   void save(std::ostream& out) const;
   static ActorCritic load(std::istream& in);
 
  private:
-  ActorCritic(PolicySpec spec, nn::Mlp<float> pi, nn::Mlp<float> vf, Vector log_std);
+  ActorCritic(PolicySpec spec, nn::Mlp<float> pi, nn::Mlp<float> vf, Vector log_std, ObsNormalizer normalizer);
 
   PolicySpec spec_;
   nn::Mlp<float> pi_, vf_;
   Vector log_std_;
+  ObsNormalizer normalizer_;
   nn::Mlp<float>::Cache pi_cache_, vf_cache_;
   Matrix logp_;
 };

@@ -19,6 +19,7 @@
 #include "core/config.hpp"
 #include "core/policy.hpp"
 #include "envs/registry.hpp"
+#include "fleet/demo_controllers.hpp"
 #include "learner/a2c.hpp"
 #include "learner/dqn.hpp"
 #include "learner/ppo.hpp"
@@ -58,6 +59,8 @@ struct RunConfig {
   double samples_per_insert = 32;  // gradient samples per env step: batch * gradient_steps / train_freq
   double error_buffer = 0;         // 0: samples_per_insert + batch_size, the smallest safe buffer
   float epsilon_start = 1.0f, epsilon_end = 0.04f, epsilon_fraction = 0.16f;
+  double output_gain = 1.0;  // orthogonal-init gain of the Q head
+  bool normalize_reward = false;  // on-policy: scale rewards by the return's running std
 };
 
 // Reads and validates the whole config; every error names file, key and line.
@@ -89,6 +92,8 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   c.policy.activation =
       core::nn::activation_from_string(policy.choice("activation", dqn ? "relu" : "tanh", {"tanh", "relu"}));
   c.policy.init_log_std = static_cast<float>(policy.number("init_log_std", 0.0, -20, 5));
+  c.policy.normalize_obs = policy.flag("normalize_obs", false);
+  c.normalize_reward = policy.flag("normalize_reward", false);
 
   core::ConfigNode& p = root.child("ppo");
   learner::PpoConfig& o = c.ppo;
@@ -161,6 +166,7 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   c.epsilon_start = static_cast<float>(q.number("epsilon_start", c.epsilon_start, 0, 1));
   c.epsilon_end = static_cast<float>(q.number("epsilon_end", c.epsilon_end, 0, 1));
   c.epsilon_fraction = static_cast<float>(q.number("epsilon_fraction", c.epsilon_fraction, 0, 1));
+  c.output_gain = q.number("output_gain", c.output_gain, 0, 100);
   if (c.learning_starts > c.buffer_size) {
     throw core::ConfigError(path + ": dqn.learning_starts exceeds dqn.buffer_size: learning could never start");
   }
@@ -176,10 +182,14 @@ struct EvalResult {
 // Chooses the action for one observation.
 using ActFn = std::function<void(std::span<const float> obs, std::int64_t& discrete, std::vector<float>& continuous)>;
 
+// Makes the action function for the evaluation's environment (a controller may read its state).
+using MakeAct = std::function<ActFn(envs::Env& env)>;
+
 // A deterministic policy on fresh seeds (never those training used).
-EvalResult evaluate(const ActFn& act, const std::string& env_id, const std::vector<std::string>& options,
+EvalResult evaluate(const MakeAct& make_act, const std::string& env_id, const std::vector<std::string>& options,
                     int episodes, std::uint64_t seed) {
   auto env = envs::make_env(env_id, envs::EnvOptions::parse(env_id, options));
+  const ActFn act = make_act(*env);
   std::vector<float> obs(static_cast<std::size_t>(env->spec().observation_space.flat_size())), continuous;
   std::vector<double> returns;
   for (int e = 0; e < episodes; ++e) {
@@ -209,10 +219,11 @@ ActFn greedy(core::ActorCritic& policy) {
   auto rng = std::make_shared<std::mt19937_64>(0);
   return [&policy, rng](std::span<const float> obs, std::int64_t& discrete, std::vector<float>& continuous) {
     std::vector<int> d;
-    Eigen::MatrixXf c;
+    Eigen::MatrixXf c, normalized;
     Eigen::VectorXf log_prob, value;
-    policy.act(Eigen::Map<const Eigen::MatrixXf>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1), *rng, true, d,
-               c, log_prob, value);
+    policy.normalizer().normalize(Eigen::Map<const Eigen::MatrixXf>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1),
+                                  normalized);
+    policy.act(normalized, *rng, true, d, c, log_prob, value);
     if (!d.empty()) discrete = d[0];
     continuous.assign(c.data(), c.data() + c.size());
   };
@@ -246,8 +257,9 @@ class Trainer {
   Trainer(const RunConfig& c, bool quiet) : c_(c), quiet_(quiet), next_eval_(c.eval_every > 0 ? c.eval_every : -1) {}
 
   // Call after each iteration; returns false when the run should stop.
-  bool keep_going(long env_steps, long episodes, const std::deque<double>& recent, const ActFn& act,
+  bool keep_going(long env_steps, long episodes, const std::deque<double>& recent, const ActFn& policy,
                   const std::string& extra) {
+    const MakeAct act = [&policy](envs::Env&) { return policy; };
     const double t = seconds();
     if (!quiet_ && t - last_print_ >= 1.0) {
       const double mean = recent.empty() ? NAN : std::accumulate(recent.begin(), recent.end(), 0.0) / recent.size();
@@ -274,7 +286,8 @@ class Trainer {
   }
 
   // Final evaluation (unless the target check just made it) and the summary.
-  json finish(long env_steps, long episodes, const ActFn& act) {
+  json finish(long env_steps, long episodes, const ActFn& policy) {
+    const MakeAct act = [&policy](envs::Env&) { return policy; };
     const double wall = seconds();
     if (stop_reason_ != "target_return") eval_ = evaluate(act, c_.env_id, c_.env_options, c_.eval_episodes, c_.seed + 1000);
     return {{"env", c_.env_id},
@@ -327,6 +340,9 @@ json train_on_policy(RunConfig& c, const TrainArgs& args) {
 
   core::ActorCritic policy(c.policy, c.seed);
   actor::RolloutCollector collector(*venv, policy, c.n_steps, c.seed);
+  if (c.normalize_reward) {
+    collector.scale_rewards(c.algorithm == "a2c" ? c.a2c.gamma : c.algorithm == "trpo" ? c.trpo.gamma : c.ppo.gamma);
+  }
   std::unique_ptr<learner::Ppo> ppo;
   std::unique_ptr<learner::A2c> a2c;
   std::unique_ptr<learner::Trpo> trpo;
@@ -379,7 +395,7 @@ json train_dqn(RunConfig& c, const TrainArgs& args) {
   {
     std::mt19937_64 rng(c.seed);
     std::vector<double> gains(c.policy.hidden.size(), std::sqrt(2.0));
-    gains.push_back(1.0);
+    gains.push_back(c.output_gain);
     q.init_orthogonal(rng, gains);
   }
   replay::TableOptions table_options;
@@ -462,12 +478,48 @@ int run_train(const TrainArgs& args) {
 
 struct EvalArgs {
   std::string checkpoint;
+  std::string controller;                // instead of a checkpoint: zero | lqr | demo
+  std::string env;                       // with --controller
+  std::vector<std::string> env_options;  // with --controller
   int episodes = 20;
   std::uint64_t seed = 0;
   bool json = false;
 };
 
+// A classical controller instead of a learned policy: zero action, LQR (ReactionDiffusion-v0
+// and CartDoublePole-v0, full-state, see envs/lqr.hpp) or the demo's controller.
+int run_controller_eval(const EvalArgs& args) {
+  if (args.env.empty()) throw std::runtime_error("--controller needs --env");
+  const MakeAct make = [&args](envs::Env& env) -> ActFn {
+    if (args.controller == "zero") {
+      const std::size_t dim = static_cast<std::size_t>(env.spec().action_space.flat_size());
+      return [dim](std::span<const float>, std::int64_t& d, std::vector<float>& c) {
+        d = 0;
+        c.assign(dim, 0.0f);
+      };
+    }
+    const Controller controller = demo_controller(env);
+    if (args.controller == "lqr" && controller.name.rfind("LQR", 0) != 0) {
+      throw std::runtime_error("--controller lqr: no LQR controller for " + env.spec().id +
+                               " (ReactionDiffusion-v0 and CartDoublePole-v0 have one)");
+    }
+    return controller.act;
+  };
+  const EvalResult r = evaluate(make, args.env, args.env_options, args.episodes, args.seed + 2000);
+  if (args.json) {
+    std::cout << json{{"env", args.env}, {"controller", args.controller}, {"eval_mean", r.mean}, {"eval_std", r.std},
+                      {"eval_episodes", r.episodes}}.dump()
+              << std::endl;
+  } else {
+    std::printf("%s: %s controller %.2f ± %.2f over %d episodes\n", args.env.c_str(), args.controller.c_str(), r.mean,
+                r.std, r.episodes);
+  }
+  return 0;
+}
+
 int run_eval(const EvalArgs& args) {
+  if (!args.controller.empty()) return run_controller_eval(args);
+  if (args.checkpoint.empty()) throw std::runtime_error("ddsrl eval needs a policy file or --controller");
   std::ifstream file(args.checkpoint, std::ios::binary);
   if (!file) throw std::runtime_error(args.checkpoint + ": cannot be read");
   json meta;
@@ -486,7 +538,7 @@ int run_eval(const EvalArgs& args) {
   const std::string env_id = meta.at("env").get<std::string>();
   const auto options = meta.at("env_options").get<std::vector<std::string>>();
   const ActFn act = q ? greedy(*q, meta.value("dueling", false)) : greedy(*policy);
-  const EvalResult r = evaluate(act, env_id, options, args.episodes, args.seed + 2000);
+  const EvalResult r = evaluate([&act](envs::Env&) { return act; }, env_id, options, args.episodes, args.seed + 2000);
   if (args.json) {
     std::cout << json{{"env", env_id}, {"eval_mean", r.mean}, {"eval_std", r.std}, {"eval_episodes", r.episodes}}.dump()
               << std::endl;
@@ -510,7 +562,11 @@ void add_train_commands(CLI::App& app, int& exit_code) {
 
   auto eval_args = std::make_shared<EvalArgs>();
   CLI::App* eval = app.add_subcommand("eval", "evaluate a saved policy deterministically on fresh seeds");
-  eval->add_option("checkpoint", eval_args->checkpoint, "policy file from ddsrl train --out")->required();
+  eval->add_option("checkpoint", eval_args->checkpoint, "policy file from ddsrl train --out");
+  eval->add_option("--controller", eval_args->controller, "evaluate a classical controller instead")
+      ->check(CLI::IsMember({"zero", "lqr", "demo"}));
+  eval->add_option("--env", eval_args->env, "environment, with --controller");
+  eval->add_option("--set", eval_args->env_options, "environment option key=value, with --controller");
   eval->add_option("--episodes", eval_args->episodes, "episodes")->capture_default_str()->check(CLI::Range(1, 1000000));
   eval->add_option("--seed", eval_args->seed, "seed of the evaluation episodes")->capture_default_str();
   eval->add_flag("--json", eval_args->json, "print one JSON object last");

@@ -26,6 +26,7 @@ ddsrl_test(env_trace_test SOURCES fleet/env_trace_test.cpp LIBS ddsrl_fleet)
 ddsrl_test(idl_test SOURCES idl/idl_test.cpp LIBS ddsrl_idl)
 ddsrl_test(nn_test SOURCES core/nn_test.cpp LIBS ddsrl_core)
 ddsrl_test(config_test SOURCES core/config_test.cpp LIBS ddsrl_core)
+ddsrl_test(obs_normalizer_test SOURCES core/obs_normalizer_test.cpp LIBS ddsrl_core)
 ddsrl_test(gae_test SOURCES learner/gae_test.cpp LIBS ddsrl_learner)
 ddsrl_test(dqn_test SOURCES learner/dqn_test.cpp LIBS ddsrl_learner)
 ddsrl_test(trpo_test SOURCES learner/trpo_test.cpp LIBS ddsrl_learner ddsrl_actor)
@@ -67,3 +68,7 @@ add_test(NAME learning_cartpole_trpo
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
                  ${PROJECT_SOURCE_DIR}/deploy/configs/cartpole_trpo.yaml 2 475)
 set_tests_properties(learning_cartpole_trpo PROPERTIES TIMEOUT 180)
+add_test(NAME learning_pendulum_trpo
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
+                 ${PROJECT_SOURCE_DIR}/deploy/configs/pendulum_trpo.yaml 2 -250)
+set_tests_properties(learning_pendulum_trpo PROPERTIES TIMEOUT 180)

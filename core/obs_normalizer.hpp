@@ -1,0 +1,39 @@
+// Running mean and variance of observations (Chan et al.'s parallel update, as in
+// Stable-Baselines3's VecNormalize), and the normalization (x - mean) / sqrt(var + eps)
+// clipped to [-clip, clip]. The statistics travel with the policy: a policy trained on
+// normalized observations is evaluated with the same statistics, frozen. Not thread-safe.
+#pragma once
+
+#include <Eigen/Core>
+#include <iosfwd>
+
+namespace ddsrl::core {
+
+class ObsNormalizer {
+ public:
+  ObsNormalizer() = default;
+  ObsNormalizer(int dim, float clip = 10.0f, float epsilon = 1e-8f);
+
+  bool enabled() const { return mean_.size() > 0; }
+  int dim() const { return static_cast<int>(mean_.size()); }
+
+  // Adds a batch (dim x B, one observation per column) to the statistics.
+  void update(const Eigen::Ref<const Eigen::MatrixXf>& batch);
+  // out = normalized in (same shape); a disabled normalizer copies.
+  void normalize(const Eigen::Ref<const Eigen::MatrixXf>& in, Eigen::MatrixXf& out) const;
+
+  const Eigen::VectorXd& mean() const { return mean_; }
+  const Eigen::VectorXd& var() const { return var_; }
+  double count() const { return count_; }
+
+  void save(std::ostream& out) const;
+  // Throws std::runtime_error on malformed data.
+  static ObsNormalizer load(std::istream& in);
+
+ private:
+  Eigen::VectorXd mean_, var_;
+  double count_ = 1e-4;  // SB3's initial count: the first batch dominates immediately
+  float clip_ = 10.0f, epsilon_ = 1e-8f;
+};
+
+}  // namespace ddsrl::core
