@@ -18,9 +18,18 @@ QActor::QActor(envs::VectorEnv& env, const core::nn::Mlp<float>& q, bool dueling
   env_.reset(seed);
 }
 
+void QActor::set_obs_transform(std::vector<float> scale, std::vector<float> offset) {
+  if (static_cast<int>(scale.size()) != env_.obs_dim() || offset.size() != scale.size()) {
+    throw std::invalid_argument("observation transform has the wrong size");
+  }
+  scale_ = Eigen::Map<const Eigen::VectorXf>(scale.data(), static_cast<Eigen::Index>(scale.size()));
+  offset_ = Eigen::Map<const Eigen::VectorXf>(offset.data(), static_cast<Eigen::Index>(offset.size()));
+}
+
 void QActor::step(float epsilon, std::vector<core::EnvStep>& out) {
   const int k = env_.size(), d = env_.obs_dim(), n_actions = env_.spec().action_space.n;
   obs_ = Eigen::Map<const Eigen::MatrixXf>(env_.obs().data(), d, k);
+  if (scale_.size() > 0) obs_ = (obs_.array().colwise() * scale_.array()).colwise() + offset_.array();
   const Eigen::MatrixXf& head = q_.forward(obs_, cache_);
   if (dueling_) {
     core::nn::dueling_q<float>(head, q_values_);
@@ -51,6 +60,9 @@ void QActor::step(float epsilon, std::vector<core::EnvStep>& out) {
     s.action = static_cast<float>(actions_[i]);
     s.reward = env_.rewards()[i];
     s.next_obs.assign(next, next + d);
+    if (scale_.size() > 0) {
+      for (int j = 0; j < d; ++j) s.next_obs[j] = s.next_obs[j] * scale_[j] + offset_[j];
+    }
     s.terminated = env_.terminated()[i] != 0;
     s.truncated = env_.truncated()[i] != 0 && !s.terminated;
     if (done) {

@@ -19,6 +19,11 @@ class QActor {
   // `dueling` says how to read q's output (Q = V + A - mean(A) from 1 + A outputs).
   QActor(envs::VectorEnv& env, const core::nn::Mlp<float>& q, bool dueling, std::uint64_t seed);
 
+  // Maps observations affinely to obs * scale + offset (per dimension) before the Q network
+  // sees them, and writes the mapped ones into the EnvSteps: e.g. a bounded box onto [-1, 1]
+  // so that small-ranged features (MountainCar's velocity) weigh as much as large ones.
+  void set_obs_transform(std::vector<float> scale, std::vector<float> offset);
+
   // Steps every env once: with probability epsilon a uniformly random action, else the greedy
   // one. Writes one EnvStep per env into `out` (resized to K; its buffers are reused).
   void step(float epsilon, std::vector<core::EnvStep>& out);
@@ -37,6 +42,7 @@ class QActor {
   core::nn::Mlp<float>::Cache cache_;
   Eigen::MatrixXf obs_, q_values_;
   std::vector<std::int32_t> actions_;
+  Eigen::VectorXf scale_, offset_;  // empty: identity
 };
 
 }  // namespace ddsrl::actor

@@ -60,6 +60,7 @@ struct RunConfig {
   double error_buffer = 0;         // 0: samples_per_insert + batch_size, the smallest safe buffer
   float epsilon_start = 1.0f, epsilon_end = 0.04f, epsilon_fraction = 0.16f;
   double output_gain = 1.0;  // orthogonal-init gain of the Q head
+  bool scale_obs = false;    // map a bounded observation box onto [-1, 1]
   bool normalize_reward = false;  // on-policy: scale rewards by the return's running std
 };
 
@@ -167,6 +168,7 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   c.epsilon_end = static_cast<float>(q.number("epsilon_end", c.epsilon_end, 0, 1));
   c.epsilon_fraction = static_cast<float>(q.number("epsilon_fraction", c.epsilon_fraction, 0, 1));
   c.output_gain = q.number("output_gain", c.output_gain, 0, 100);
+  c.scale_obs = q.flag("scale_obs", c.scale_obs);
   if (c.learning_starts > c.buffer_size) {
     throw core::ConfigError(path + ": dqn.learning_starts exceeds dqn.buffer_size: learning could never start");
   }
@@ -229,13 +231,13 @@ ActFn greedy(core::ActorCritic& policy) {
   };
 }
 
-// argmax_a Q(s, a).
-ActFn greedy(const core::nn::Mlp<float>& q, bool dueling) {
+// argmax_a Q(s, a), on observations mapped by obs * scale + offset when those are given.
+ActFn greedy(const core::nn::Mlp<float>& q, bool dueling, std::vector<float> scale = {}, std::vector<float> offset = {}) {
   auto cache = std::make_shared<core::nn::Mlp<float>::Cache>();
-  return [&q, dueling, cache](std::span<const float> obs, std::int64_t& discrete, std::vector<float>&) {
-    Eigen::MatrixXf values;
-    learner::Dqn::q_values(q, dueling, Eigen::Map<const Eigen::MatrixXf>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1),
-                           *cache, values);
+  return [&q, dueling, cache, scale, offset](std::span<const float> obs, std::int64_t& discrete, std::vector<float>&) {
+    Eigen::MatrixXf values, x = Eigen::Map<const Eigen::MatrixXf>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1);
+    for (std::size_t j = 0; j < scale.size(); ++j) x(static_cast<Eigen::Index>(j), 0) = x(static_cast<Eigen::Index>(j), 0) * scale[j] + offset[j];
+    learner::Dqn::q_values(q, dueling, x, *cache, values);
     Eigen::Index best = 0;
     values.col(0).maxCoeff(&best);
     discrete = best;
@@ -416,10 +418,24 @@ json train_dqn(RunConfig& c, const TrainArgs& args) {
   replay::Table table(table_options);
   learner::Dqn dqn(q, c.dqn);
   actor::QActor actor(*venv, q, c.dqn.dueling, c.seed);
+  std::vector<float> obs_scale, obs_offset;
+  if (c.scale_obs) {
+    const envs::Space& box = spec.observation_space;
+    for (std::size_t j = 0; j < box.low.size(); ++j) {
+      const double lo = box.low[j], hi = box.high[j];
+      if (!(hi - lo < 1e30)) {
+        throw core::ConfigError(args.config + ": dqn.scale_obs needs a bounded observation space; dimension " +
+                                std::to_string(j) + " of " + c.env_id + " is unbounded");
+      }
+      obs_scale.push_back(static_cast<float>(2.0 / (hi - lo)));
+      obs_offset.push_back(static_cast<float>(-(hi + lo) / (hi - lo)));
+    }
+    actor.set_obs_transform(obs_scale, obs_offset);
+  }
   std::vector<replay::NStepBuilder> streams(static_cast<std::size_t>(c.envs), replay::NStepBuilder(c.n_step, c.dqn.gamma));
 
   Trainer trainer(c, args.json);
-  const ActFn act = greedy(q, c.dqn.dueling);
+  const ActFn act = greedy(q, c.dqn.dueling, obs_scale, obs_offset);
   std::vector<core::EnvStep> steps;
   std::vector<core::Transition> ready;
   std::vector<core::SampledItem> batch;
@@ -456,7 +472,10 @@ json train_dqn(RunConfig& c, const TrainArgs& args) {
                   stats.mean_q, stats.updates);
   } while (trainer.keep_going(actor.env_steps(), actor.episodes(), actor.recent_returns(), act, extra));
   if (!args.out.empty()) {
-    write_policy(args.out, metadata(c, actor.env_steps()), [&](std::ostream& o) { q.save(o); });
+    json meta = metadata(c, actor.env_steps());
+    meta["obs_scale"] = obs_scale;
+    meta["obs_offset"] = obs_offset;
+    write_policy(args.out, meta, [&](std::ostream& o) { q.save(o); });
   }
   return trainer.finish(actor.env_steps(), actor.episodes(), act);
 }
@@ -537,7 +556,9 @@ int run_eval(const EvalArgs& args) {
   }
   const std::string env_id = meta.at("env").get<std::string>();
   const auto options = meta.at("env_options").get<std::vector<std::string>>();
-  const ActFn act = q ? greedy(*q, meta.value("dueling", false)) : greedy(*policy);
+  const ActFn act = q ? greedy(*q, meta.value("dueling", false), meta.value("obs_scale", std::vector<float>{}),
+                               meta.value("obs_offset", std::vector<float>{}))
+                      : greedy(*policy);
   const EvalResult r = evaluate([&act](envs::Env&) { return act; }, env_id, options, args.episodes, args.seed + 2000);
   if (args.json) {
     std::cout << json{{"env", env_id}, {"eval_mean", r.mean}, {"eval_std", r.std}, {"eval_episodes", r.episodes}}.dump()
