@@ -1,5 +1,7 @@
 #include "core/checkpoint.hpp"
 
+#include "core/binary_io.hpp"
+
 #include <cstdint>
 #include <istream>
 #include <ostream>
@@ -13,10 +15,8 @@ constexpr std::uint32_t kVersion = 1;
 
 void write_checkpoint_header(std::ostream& out, const std::string& metadata) {
   out.write(kMagic, sizeof kMagic);
-  const std::uint32_t version = kVersion, size = static_cast<std::uint32_t>(metadata.size());
-  out.write(reinterpret_cast<const char*>(&version), sizeof version);
-  out.write(reinterpret_cast<const char*>(&size), sizeof size);
-  out.write(metadata.data(), static_cast<std::streamsize>(metadata.size()));
+  binary::put(out, kVersion);
+  binary::put_string(out, metadata);
 }
 
 std::string read_checkpoint_header(std::istream& in) {
@@ -24,16 +24,9 @@ std::string read_checkpoint_header(std::istream& in) {
   if (!in.read(magic, sizeof magic) || std::string(magic, sizeof magic) != std::string(kMagic, sizeof kMagic)) {
     throw std::runtime_error("not a ddsrl checkpoint");
   }
-  std::uint32_t version = 0, size = 0;
-  if (!in.read(reinterpret_cast<char*>(&version), sizeof version) ||
-      !in.read(reinterpret_cast<char*>(&size), sizeof size)) {
-    throw std::runtime_error("checkpoint truncated");
-  }
+  const auto version = binary::get<std::uint32_t>(in, "checkpoint");
   if (version != kVersion) throw std::runtime_error("checkpoint version " + std::to_string(version) + " is not supported");
-  if (size > (1u << 24)) throw std::runtime_error("checkpoint metadata is implausibly large");
-  std::string metadata(size, '\0');
-  if (!in.read(metadata.data(), size)) throw std::runtime_error("checkpoint truncated");
-  return metadata;
+  return binary::get_string(in, "checkpoint metadata", 1u << 24);
 }
 
 }  // namespace ddsrl::core

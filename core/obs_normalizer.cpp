@@ -1,5 +1,7 @@
 #include "core/obs_normalizer.hpp"
 
+#include "core/binary_io.hpp"
+
 #include <cstdint>
 #include <istream>
 #include <ostream>
@@ -35,30 +37,26 @@ void ObsNormalizer::normalize(const Eigen::Ref<const Eigen::MatrixXf>& in, Eigen
 }
 
 void ObsNormalizer::save(std::ostream& out) const {
-  const std::uint32_t dim = static_cast<std::uint32_t>(mean_.size());
-  out.write(reinterpret_cast<const char*>(&dim), sizeof dim);
-  out.write(reinterpret_cast<const char*>(&count_), sizeof count_);
-  out.write(reinterpret_cast<const char*>(&clip_), sizeof clip_);
-  out.write(reinterpret_cast<const char*>(&epsilon_), sizeof epsilon_);
-  out.write(reinterpret_cast<const char*>(mean_.data()), static_cast<std::streamsize>(sizeof(double) * dim));
-  out.write(reinterpret_cast<const char*>(var_.data()), static_cast<std::streamsize>(sizeof(double) * dim));
+  binary::put(out, static_cast<std::uint32_t>(mean_.size()));
+  binary::put(out, count_);
+  binary::put(out, clip_);
+  binary::put(out, epsilon_);
+  binary::put_array(out, mean_.data(), static_cast<std::size_t>(mean_.size()));
+  binary::put_array(out, var_.data(), static_cast<std::size_t>(var_.size()));
 }
 
 ObsNormalizer ObsNormalizer::load(std::istream& in) {
-  std::uint32_t dim = 0;
+  constexpr const char* kWhat = "observation statistics";
+  const auto dim = binary::get<std::uint32_t>(in, kWhat);
+  if (dim > (1u << 24)) throw std::runtime_error("observation statistics: implausible size");
   ObsNormalizer n;
-  if (!in.read(reinterpret_cast<char*>(&dim), sizeof dim) || dim > (1u << 24) ||
-      !in.read(reinterpret_cast<char*>(&n.count_), sizeof n.count_) ||
-      !in.read(reinterpret_cast<char*>(&n.clip_), sizeof n.clip_) ||
-      !in.read(reinterpret_cast<char*>(&n.epsilon_), sizeof n.epsilon_)) {
-    throw std::runtime_error("observation normalizer truncated or malformed");
-  }
+  n.count_ = binary::get<double>(in, kWhat);
+  n.clip_ = binary::get<float>(in, kWhat);
+  n.epsilon_ = binary::get<float>(in, kWhat);
   n.mean_.resize(dim);
   n.var_.resize(dim);
-  if (!in.read(reinterpret_cast<char*>(n.mean_.data()), static_cast<std::streamsize>(sizeof(double) * dim)) ||
-      !in.read(reinterpret_cast<char*>(n.var_.data()), static_cast<std::streamsize>(sizeof(double) * dim))) {
-    throw std::runtime_error("observation normalizer truncated");
-  }
+  binary::get_array(in, n.mean_.data(), dim, kWhat);
+  binary::get_array(in, n.var_.data(), dim, kWhat);
   return n;
 }
 

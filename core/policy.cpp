@@ -6,6 +6,7 @@
 #include <ostream>
 #include <stdexcept>
 
+#include "core/binary_io.hpp"
 #include "core/nn/distributions.hpp"
 
 namespace ddsrl::core {
@@ -77,26 +78,20 @@ ActorCritic::ActorCritic(PolicySpec spec, nn::Mlp<float> pi, nn::Mlp<float> vf, 
 
 namespace {
 constexpr char kPolicyMagic[8] = {'d', 'd', 's', 'r', 'l', 'p', 'o', 'l'};
-void write_u32(std::ostream& out, std::uint32_t v) { out.write(reinterpret_cast<const char*>(&v), sizeof v); }
-std::uint32_t read_u32(std::istream& in) {
-  std::uint32_t v = 0;
-  if (!in.read(reinterpret_cast<char*>(&v), sizeof v)) throw std::runtime_error("policy file truncated");
-  return v;
-}
+void write_u32(std::ostream& out, std::uint32_t v) { binary::put(out, v); }
+std::uint32_t read_u32(std::istream& in) { return binary::get<std::uint32_t>(in, "policy file"); }
 }  // namespace
 
 void ActorCritic::save(std::ostream& out) const {
   out.write(kPolicyMagic, sizeof kPolicyMagic);
   write_u32(out, spec_.discrete ? 1 : 0);
   write_u32(out, static_cast<std::uint32_t>(spec_.action_low.size()));
-  for (std::size_t i = 0; i < spec_.action_low.size(); ++i) {
-    out.write(reinterpret_cast<const char*>(&spec_.action_low[i]), sizeof(float));
-    out.write(reinterpret_cast<const char*>(&spec_.action_high[i]), sizeof(float));
-  }
+  binary::put_array(out, spec_.action_low.data(), spec_.action_low.size());
+  binary::put_array(out, spec_.action_high.data(), spec_.action_high.size());
   pi_.save(out);
   vf_.save(out);
   write_u32(out, static_cast<std::uint32_t>(log_std_.size()));
-  out.write(reinterpret_cast<const char*>(log_std_.data()), static_cast<std::streamsize>(sizeof(float) * log_std_.size()));
+  binary::put_array(out, log_std_.data(), static_cast<std::size_t>(log_std_.size()));
   normalizer_.save(out);
 }
 
@@ -111,19 +106,13 @@ ActorCritic ActorCritic::load(std::istream& in) {
   if (bounds > (1u << 20)) throw std::runtime_error("policy file has implausible bounds");
   spec.action_low.resize(bounds);
   spec.action_high.resize(bounds);
-  for (std::uint32_t i = 0; i < bounds; ++i) {
-    if (!in.read(reinterpret_cast<char*>(&spec.action_low[i]), sizeof(float)) ||
-        !in.read(reinterpret_cast<char*>(&spec.action_high[i]), sizeof(float))) {
-      throw std::runtime_error("policy file truncated");
-    }
-  }
+  binary::get_array(in, spec.action_low.data(), bounds, "policy file");
+  binary::get_array(in, spec.action_high.data(), bounds, "policy file");
   nn::Mlp<float> pi = nn::Mlp<float>::load(in);
   nn::Mlp<float> vf = nn::Mlp<float>::load(in);
   const std::uint32_t n = read_u32(in);
   Vector log_std(n);
-  if (!in.read(reinterpret_cast<char*>(log_std.data()), static_cast<std::streamsize>(sizeof(float) * n))) {
-    throw std::runtime_error("policy file truncated");
-  }
+  binary::get_array(in, log_std.data(), n, "policy file");
   ObsNormalizer normalizer = ObsNormalizer::load(in);
   spec.normalize_obs = normalizer.enabled();
   spec.obs_dim = pi.input_size();

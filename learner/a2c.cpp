@@ -83,13 +83,8 @@ A2cStats A2c::update(const core::Rollout& r, float progress_remaining) {
   Vector vf_grad = Vector::Zero(vf.num_params());
   vf.backward(vf_cache, dv, vf_grad);
 
-  const float norm = std::sqrt(pi_grad.squaredNorm() + ls_grad.squaredNorm() + vf_grad.squaredNorm());
-  if (norm > c.max_grad_norm && norm > 0.0f) {
-    const float scale = c.max_grad_norm / norm;
-    pi_grad *= scale;
-    ls_grad *= scale;
-    vf_grad *= scale;
-  }
+  // One norm over all parameters, then the optimizer on each part.
+  nn::clip_grad_norm({&pi_grad, &ls_grad, &vf_grad}, c.max_grad_norm);
   const float lr = c.anneal_lr ? c.learning_rate * progress_remaining : c.learning_rate;
   pi_opt_.step(pi.params(), pi_grad, lr);
   vf_opt_.step(vf.params(), vf_grad, lr);

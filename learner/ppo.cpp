@@ -120,14 +120,8 @@ PpoStats Ppo::update(const core::Rollout& r, float progress_remaining) {
       vf_grad.setZero();
       vf.backward(vf_cache, dvalue, vf_grad);
 
-      // One global norm over all parameters, then Adam on each part.
-      const float norm = std::sqrt(pi_grad.squaredNorm() + ls_grad.squaredNorm() + vf_grad.squaredNorm());
-      if (norm > c.max_grad_norm && norm > 0.0f) {
-        const float scale = c.max_grad_norm / norm;
-        pi_grad *= scale;
-        ls_grad *= scale;
-        vf_grad *= scale;
-      }
+      // One norm over all parameters, then the optimizer on each part.
+      nn::clip_grad_norm({&pi_grad, &ls_grad, &vf_grad}, c.max_grad_norm);
       pi_opt_.step(pi.params(), pi_grad, lr);
       vf_opt_.step(vf.params(), vf_grad, lr);
       if (!discrete) log_std_opt_.step(policy_.log_std(), ls_grad, lr);

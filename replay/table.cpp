@@ -1,5 +1,7 @@
 #include "replay/table.hpp"
 
+#include "core/binary_io.hpp"
+
 #include <cmath>
 #include <istream>
 #include <ostream>
@@ -141,40 +143,16 @@ std::int64_t Table::samples() const {
 
 namespace {
 constexpr char kMagic[8] = {'d', 'd', 's', 'r', 'l', 't', 'b', 'l'};
-template <class T>
-void put(std::ostream& out, const T& v) {
-  out.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
+constexpr const char* kWhat = "table checkpoint";
+using core::binary::put;
+using core::binary::put_string;
+using core::binary::put_vector;
 template <class T>
 T get(std::istream& in) {
-  T v{};
-  if (!in.read(reinterpret_cast<char*>(&v), sizeof(T))) throw std::runtime_error("table checkpoint truncated");
-  return v;
+  return core::binary::get<T>(in, kWhat);
 }
-void put_string(std::ostream& out, const std::string& s) {
-  put<std::uint32_t>(out, static_cast<std::uint32_t>(s.size()));
-  out.write(s.data(), static_cast<std::streamsize>(s.size()));
-}
-std::string get_string(std::istream& in) {
-  const auto n = get<std::uint32_t>(in);
-  if (n > (1u << 26)) throw std::runtime_error("table checkpoint: implausible string length");
-  std::string s(n, '\0');
-  if (!in.read(s.data(), n)) throw std::runtime_error("table checkpoint truncated");
-  return s;
-}
-void put_floats(std::ostream& out, const std::vector<float>& v) {
-  put<std::uint32_t>(out, static_cast<std::uint32_t>(v.size()));
-  out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(sizeof(float) * v.size()));
-}
-std::vector<float> get_floats(std::istream& in) {
-  const auto n = get<std::uint32_t>(in);
-  if (n > (1u << 26)) throw std::runtime_error("table checkpoint: implausible array length");
-  std::vector<float> v(n);
-  if (!in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(sizeof(float) * n))) {
-    throw std::runtime_error("table checkpoint truncated");
-  }
-  return v;
-}
+std::string get_string(std::istream& in) { return core::binary::get_string(in, kWhat); }
+std::vector<float> get_floats(std::istream& in) { return core::binary::get_vector<float>(in, kWhat); }
 }  // namespace
 
 void Table::save(std::ostream& out) const {
@@ -201,10 +179,10 @@ void Table::save(std::ostream& out) const {
     put<std::uint64_t>(out, key);
     put<double>(out, s.priority);
     put<std::int32_t>(out, s.times_sampled);
-    put_floats(out, s.item.obs);
-    put_floats(out, s.item.action);
+    put_vector(out, s.item.obs);
+    put_vector(out, s.item.action);
     put<float>(out, s.item.reward);
-    put_floats(out, s.item.next_obs);
+    put_vector(out, s.item.next_obs);
     put<float>(out, s.item.discount);
   }
 }

@@ -47,28 +47,16 @@ add_test(NAME cli_errors
 set_tests_properties(cli_errors PROPERTIES TIMEOUT 120)
 
 # Learning in one process: the fast rows of the learning-target table, on a fixed seed, each
-# well under a minute on 2 cores.
-add_test(NAME learning_cartpole_ppo
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
-                 ${PROJECT_SOURCE_DIR}/deploy/configs/cartpole_ppo.yaml 2 475)
-set_tests_properties(learning_cartpole_ppo PROPERTIES TIMEOUT 120)
-add_test(NAME learning_pendulum_ppo
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
-                 ${PROJECT_SOURCE_DIR}/deploy/configs/pendulum_ppo.yaml 2 -250)
-set_tests_properties(learning_pendulum_ppo PROPERTIES TIMEOUT 120)
-add_test(NAME learning_cartpole_dqn
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
-                 ${PROJECT_SOURCE_DIR}/deploy/configs/cartpole_dqn.yaml 1 475)
-set_tests_properties(learning_cartpole_dqn PROPERTIES TIMEOUT 180)
-add_test(NAME learning_cartpole_a2c
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
-                 ${PROJECT_SOURCE_DIR}/deploy/configs/cartpole_a2c.yaml 1 475)
-set_tests_properties(learning_cartpole_a2c PROPERTIES TIMEOUT 180)
-add_test(NAME learning_cartpole_trpo
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
-                 ${PROJECT_SOURCE_DIR}/deploy/configs/cartpole_trpo.yaml 2 475)
-set_tests_properties(learning_cartpole_trpo PROPERTIES TIMEOUT 180)
-add_test(NAME learning_pendulum_trpo
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
-                 ${PROJECT_SOURCE_DIR}/deploy/configs/pendulum_trpo.yaml 2 -250)
-set_tests_properties(learning_pendulum_trpo PROPERTIES TIMEOUT 180)
+# well under a minute on 2 cores. ddsrl_learning_test(NAME PRESET SEED THRESHOLD).
+function(ddsrl_learning_test name preset seed threshold)
+  add_test(NAME ${name}
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_test.py $<TARGET_FILE:ddsrl>
+                   ${PROJECT_SOURCE_DIR}/deploy/configs/${preset}.yaml ${seed} ${threshold})
+  set_tests_properties(${name} PROPERTIES TIMEOUT 180)
+endfunction()
+ddsrl_learning_test(learning_cartpole_ppo cartpole_ppo 2 475)
+ddsrl_learning_test(learning_pendulum_ppo pendulum_ppo 2 -250)
+ddsrl_learning_test(learning_cartpole_dqn cartpole_dqn 1 475)
+ddsrl_learning_test(learning_cartpole_a2c cartpole_a2c 1 475)
+ddsrl_learning_test(learning_cartpole_trpo cartpole_trpo 2 475)
+ddsrl_learning_test(learning_pendulum_trpo pendulum_trpo 2 -250)

@@ -1,5 +1,7 @@
 #include "core/nn/mlp.hpp"
 
+#include "core/binary_io.hpp"
+
 #include <Eigen/QR>
 #include <cstdint>
 #include <cstring>
@@ -157,17 +159,10 @@ void Mlp<Scalar>::jvp(Cache& c, const Eigen::Ref<const Vector>& v, Matrix& dy) c
 
 namespace {
 constexpr char kMagic[8] = {'d', 'd', 's', 'r', 'l', 'm', 'l', 'p'};
-template <class T>
-void put(std::ostream& out, const T& v) {
-  out.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
+using binary::put;
 template <class T>
 T get(std::istream& in, const char* what) {
-  T v{};
-  if (!in.read(reinterpret_cast<char*>(&v), sizeof(T))) {
-    throw std::runtime_error(std::string("network file truncated reading ") + what);
-  }
-  return v;
+  return binary::get<T>(in, (std::string("network file, ") + what).c_str());
 }
 }  // namespace
 
@@ -179,8 +174,7 @@ void Mlp<Scalar>::save(std::ostream& out) const {
   for (int s : spec_.sizes) put<std::int32_t>(out, s);
   put<std::int32_t>(out, static_cast<std::int32_t>(spec_.hidden));
   put<std::int32_t>(out, static_cast<std::int32_t>(spec_.output));
-  out.write(reinterpret_cast<const char*>(params_.data()),
-            static_cast<std::streamsize>(sizeof(Scalar) * params_.size()));
+  binary::put_array(out, params_.data(), static_cast<std::size_t>(params_.size()));
 }
 
 template <class Scalar>
@@ -201,10 +195,7 @@ Mlp<Scalar> Mlp<Scalar>::load(std::istream& in) {
   spec.hidden = static_cast<Activation>(hidden);
   spec.output = static_cast<Activation>(output);
   Mlp net(spec);
-  if (!in.read(reinterpret_cast<char*>(net.params_.data()),
-               static_cast<std::streamsize>(sizeof(Scalar) * net.params_.size()))) {
-    throw std::runtime_error("network file truncated reading parameters");
-  }
+  binary::get_array(in, net.params_.data(), static_cast<std::size_t>(net.params_.size()), "network file, parameters");
   return net;
 }
 

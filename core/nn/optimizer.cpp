@@ -33,3 +33,17 @@ float clip_grad_norm(Eigen::Ref<Vectorf> grad, float max_norm) {
 }
 
 }  // namespace ddsrl::core::nn
+
+namespace ddsrl::core::nn {
+
+float clip_grad_norm(std::initializer_list<Vectorf*> grads, float max_norm) {
+  double squared = 0;
+  for (const Vectorf* g : grads) squared += g->squaredNorm();
+  const float norm = static_cast<float>(std::sqrt(squared));
+  if (norm > max_norm && norm > 0.0f) {
+    for (Vectorf* g : grads) *g *= max_norm / norm;
+  }
+  return norm;
+}
+
+}  // namespace ddsrl::core::nn

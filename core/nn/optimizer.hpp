@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <initializer_list>
 
 namespace ddsrl::core::nn {
 
@@ -54,5 +55,8 @@ class RmsProp {
 
 // Scales `grad` in place so its Euclidean norm is at most max_norm; returns the norm before.
 float clip_grad_norm(Eigen::Ref<Vectorf> grad, float max_norm);
+// The same over several parameter blocks at once (one joint norm, one common factor), as when
+// actor, critic and log_std are clipped together.
+float clip_grad_norm(std::initializer_list<Vectorf*> grads, float max_norm);
 
 }  // namespace ddsrl::core::nn
