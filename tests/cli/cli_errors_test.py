@@ -39,6 +39,27 @@ expect(last["env"] == "CartPole-v1" and last["steps_per_second"] > 0, f"bench --
 r = run(["env", "list"])
 expect(r.returncode == 0 and "ReactionDiffusion-v0" in r.stdout, "env list")
 
+import os
+import tempfile
+with tempfile.TemporaryDirectory() as tmp:
+    bad = os.path.join(tmp, "bad.yaml")
+    with open(bad, "w") as f:
+        f.write("env: CartPole-v1\nalgorithm: ppo\nppo:\n  epochs: many\n")
+    r = run(["train", bad])
+    expect(r.returncode != 0 and f"{bad}:4: ppo.epochs: expected an integer" in r.stderr,
+           f"a config error names file, line and key: {r.stderr!r}")
+    with open(bad, "w") as f:
+        f.write("env: CartPole-v1\nalgorithm: ppo\nppo:\n  epochz: 3\n")
+    r = run(["train", bad])
+    expect(r.returncode != 0 and "ppo.epochz: unknown key" in r.stderr and "epochs" in r.stderr,
+           f"an unknown key is named with the valid ones: {r.stderr!r}")
+    with open(bad, "w") as f:
+        f.write("env: Pendulum-v1\nalgorithm: dqn\n")
+    r = run(["train", bad])
+    expect(r.returncode != 0 and "discrete action space" in r.stderr, f"dqn on a box is refused: {r.stderr!r}")
+    r = run(["eval", bad])
+    expect(r.returncode != 0 and "not a ddsrl checkpoint" in r.stderr, f"eval of a non-checkpoint: {r.stderr!r}")
+
 r = run(["no-such-command"])
 expect(r.returncode != 0, "an unknown subcommand exits non-zero")
 
