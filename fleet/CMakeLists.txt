@@ -5,6 +5,7 @@ add_library(ddsrl_fleet STATIC
   env_bench.cpp
   env_demo.cpp
   demo_controllers.cpp
+  run_config.cpp
   train_command.cpp
   bench_nn.cpp)
 target_include_directories(ddsrl_fleet PUBLIC ${DDSRL_INCLUDE_ROOT})
