@@ -17,10 +17,15 @@ option(DDSRL_BUILD_TESTS "Build the test suite" ON)
 
 # No fused multiply-add contraction: the environments must round like the numpy code they match.
 add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off)
-# GCC 12 reports false 'may be used uninitialized' inside Eigen's AVX-512 packet code.
-add_compile_options(-Wno-maybe-uninitialized)
+# GCC 12 reports false 'may be used uninitialized' inside Eigen's AVX-512 packet code, and a
+# false -Wrestrict inside libstdc++'s string concatenation (GCC PR 105329).
+add_compile_options(-Wno-maybe-uninitialized -Wno-restrict)
 if(DDSRL_NATIVE AND NOT DDSRL_SANITIZE)
   add_compile_options(-march=native)
+  # GCC 12 reports false "'__Y' is used uninitialized" and array-bounds warnings inside the
+  # AVX-512 intrinsics Eigen inlines (GCC PR 105593). The sanitizer build, which has no
+  # -march=native, keeps both warnings on for our own code.
+  add_compile_options(-Wno-uninitialized -Wno-array-bounds)
 endif()
 if(DDSRL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

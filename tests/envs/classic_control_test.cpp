@@ -65,7 +65,9 @@ TEST_P(ClassicControl, SpacesAndTimeLimit) {
   do {
     r = env->step(gentle(*env, values, obs), obs);
     ++steps;
-    if (!r.truncated) EXPECT_LT(steps, e.time_limit);
+    if (!r.truncated) {
+      EXPECT_LT(steps, e.time_limit);
+    }
   } while (!r.terminated && !r.truncated);
   if (!r.terminated) {
     EXPECT_EQ(steps, e.time_limit);

@@ -63,7 +63,7 @@ double brute_force(const Rollout& r, int t, int i, double gamma, double lambda) 
 TEST(Gae, MatchesBruteForceOnRandomEpisodes) {
   for (unsigned seed = 0; seed < 20; ++seed) {
     const Rollout r = random_rollout(37, 3, seed);
-    for (const auto [gamma, lambda] : {std::pair(0.99f, 0.95f), std::pair(0.9f, 1.0f), std::pair(0.98f, 0.0f)}) {
+    for (const auto& [gamma, lambda] : {std::pair(0.99f, 0.95f), std::pair(0.9f, 1.0f), std::pair(0.98f, 0.0f)}) {
       Eigen::VectorXf adv;
       ddsrl::learner::compute_gae(r, gamma, lambda, adv);
       for (int t = 0; t < r.steps; ++t) {

@@ -149,7 +149,9 @@ TEST(RateLimiter, HoldsItsRatioUnderRandomInterleavingsAndNeverDeadlocks) {
       }
       const double d = limiter.inserts() * spi - limiter.samples();
       ASSERT_LE(d, o.min_size_to_sample * spi + buffer + 1e-9);
-      if (warmed) ASSERT_GE(d, o.min_size_to_sample * spi - buffer - 1e-9);
+      if (warmed) {
+        ASSERT_GE(d, o.min_size_to_sample * spi - buffer - 1e-9);
+      }
     }
     EXPECT_TRUE(warmed);
     // After the warm-up inserts, samples track spi per insert to within the buffer.
