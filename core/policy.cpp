@@ -85,9 +85,6 @@ std::uint32_t read_u32(std::istream& in) { return binary::get<std::uint32_t>(in,
 void ActorCritic::save(std::ostream& out) const {
   out.write(kPolicyMagic, sizeof kPolicyMagic);
   write_u32(out, spec_.discrete ? 1 : 0);
-  write_u32(out, static_cast<std::uint32_t>(spec_.action_low.size()));
-  binary::put_array(out, spec_.action_low.data(), spec_.action_low.size());
-  binary::put_array(out, spec_.action_high.data(), spec_.action_high.size());
   pi_.save(out);
   vf_.save(out);
   write_u32(out, static_cast<std::uint32_t>(log_std_.size()));
@@ -102,12 +99,6 @@ ActorCritic ActorCritic::load(std::istream& in) {
   }
   PolicySpec spec;
   spec.discrete = read_u32(in) != 0;
-  const std::uint32_t bounds = read_u32(in);
-  if (bounds > (1u << 20)) throw std::runtime_error("policy file has implausible bounds");
-  spec.action_low.resize(bounds);
-  spec.action_high.resize(bounds);
-  binary::get_array(in, spec.action_low.data(), bounds, "policy file");
-  binary::get_array(in, spec.action_high.data(), bounds, "policy file");
   nn::Mlp<float> pi = nn::Mlp<float>::load(in);
   nn::Mlp<float> vf = nn::Mlp<float>::load(in);
   const std::uint32_t n = read_u32(in);

@@ -25,7 +25,6 @@ struct PolicySpec {
   std::vector<int> hidden = {64, 64};
   nn::Activation activation = nn::Activation::kTanh;
   float init_log_std = 0.0f;
-  std::vector<float> action_low, action_high;  // box bounds, for clipping deterministic actions
   bool normalize_obs = false;  // keep running observation statistics (see ObsNormalizer)
 };
 
@@ -58,7 +57,7 @@ class ActorCritic {
   // Value estimates only.
   void value(const Eigen::Ref<const Matrix>& obs, Vector& out);
 
-  // The spec's action bounds, both networks, log_std and the observation statistics, exactly. load() throws
+  // Both networks, log_std and the observation statistics, exactly. load() throws
   // std::runtime_error on malformed data.
   void save(std::ostream& out) const;
   static ActorCritic load(std::istream& in);

@@ -5,6 +5,7 @@ add_library(ddsrl_fleet STATIC
   env_bench.cpp
   env_demo.cpp
   demo_controllers.cpp
+  episodes.cpp
   run_config.cpp
   train_command.cpp
   bench_nn.cpp)

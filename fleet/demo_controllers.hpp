@@ -9,15 +9,13 @@
 #include <vector>
 
 #include "envs/env.hpp"
+#include "fleet/episodes.hpp"
 
 namespace ddsrl::fleet {
 
-// Writes the action for `obs` into `discrete` (a discrete space) or `continuous` (a box).
 struct Controller {
   std::string name;
-  std::function<void(std::span<const float> obs, std::int64_t& discrete,
-                     std::vector<float>& continuous)>
-      act;
+  ActFn act;
 };
 
 // The demo controller for `env` (which it may inspect and linearize; the controller keeps a

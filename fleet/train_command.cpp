@@ -20,6 +20,7 @@
 #include "core/policy.hpp"
 #include "envs/registry.hpp"
 #include "fleet/demo_controllers.hpp"
+#include "fleet/episodes.hpp"
 #include "fleet/run_config.hpp"
 #include "learner/a2c.hpp"
 #include "learner/dqn.hpp"
@@ -34,13 +35,7 @@ namespace {
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-struct EvalResult {
-  double mean = 0, std = 0;
-  int episodes = 0;
-};
-
-// Chooses the action for one observation.
-using ActFn = std::function<void(std::span<const float> obs, std::int64_t& discrete, std::vector<float>& continuous)>;
+using EvalResult = EpisodeStats;
 
 // Makes the action function for the evaluation's environment (a controller may read its state).
 using MakeAct = std::function<ActFn(envs::Env& env)>;
@@ -49,29 +44,7 @@ using MakeAct = std::function<ActFn(envs::Env& env)>;
 EvalResult evaluate(const MakeAct& make_act, const std::string& env_id, const std::vector<std::string>& options,
                     int episodes, std::uint64_t seed) {
   auto env = envs::make_env(env_id, envs::EnvOptions::parse(env_id, options));
-  const ActFn act = make_act(*env);
-  std::vector<float> obs(static_cast<std::size_t>(env->spec().observation_space.flat_size())), continuous;
-  std::vector<double> returns;
-  for (int e = 0; e < episodes; ++e) {
-    env->reset(1'000'003ULL * (seed + 1) + static_cast<std::uint64_t>(e), obs);
-    double total = 0;
-    for (;;) {
-      std::int64_t discrete = 0;
-      act(obs, discrete, continuous);
-      const envs::StepResult r = env->spec().action_space.is_discrete()
-                                     ? env->step(envs::Action::discrete(discrete), obs)
-                                     : env->step(envs::Action::continuous(continuous), obs);
-      total += r.reward;
-      if (r.terminated || r.truncated) break;
-    }
-    returns.push_back(total);
-  }
-  EvalResult out;
-  out.episodes = episodes;
-  out.mean = std::accumulate(returns.begin(), returns.end(), 0.0) / episodes;
-  for (double r : returns) out.std += (r - out.mean) * (r - out.mean) / episodes;
-  out.std = std::sqrt(out.std);
-  return out;
+  return run_episodes(*env, make_act(*env), episodes, 1'000'003ULL * (seed + 1));
 }
 
 // The mode of an actor-critic's action distribution.
@@ -195,8 +168,6 @@ json train_on_policy(RunConfig& c, const TrainArgs& args) {
   c.policy.obs_dim = spec.observation_space.flat_size();
   c.policy.discrete = spec.action_space.is_discrete();
   c.policy.action_dim = c.policy.discrete ? spec.action_space.n : spec.action_space.flat_size();
-  c.policy.action_low = spec.action_space.low;
-  c.policy.action_high = spec.action_space.high;
 
   core::ActorCritic policy(c.policy, c.seed);
   actor::RolloutCollector collector(*venv, policy, c.n_steps, c.seed);

@@ -42,10 +42,7 @@ A2cStats A2c::update(const core::Rollout& r, float progress_remaining) {
   const Vector returns = advantages_ + r.value;
   Vector adv = advantages_;
   const int n = r.size();
-  if (c.normalize_advantage && n > 1) {
-    const float mean = adv.mean();
-    adv = (adv.array() - mean) / (std::sqrt((adv.array() - mean).square().mean()) + 1e-8f);
-  }
+  if (c.normalize_advantage && n > 1) normalize_advantages(adv);
   nn::Mlp<float>& pi = policy_.policy();
   nn::Mlp<float>& vf = policy_.value_net();
   nn::Mlp<float>::Cache pi_cache, vf_cache;

@@ -1,5 +1,7 @@
 #include "learner/gae.hpp"
 
+#include <cmath>
+
 namespace ddsrl::learner {
 
 void compute_gae(const core::Rollout& r, float gamma, float lambda, Eigen::VectorXf& advantages) {
@@ -17,6 +19,11 @@ void compute_gae(const core::Rollout& r, float gamma, float lambda, Eigen::Vecto
       advantages[n] = gae;
     }
   }
+}
+
+void normalize_advantages(Eigen::VectorXf& adv) {
+  const float mean = adv.mean();
+  adv = (adv.array() - mean) / (std::sqrt((adv.array() - mean).square().mean()) + 1e-8f);
 }
 
 }  // namespace ddsrl::learner

@@ -15,4 +15,8 @@ namespace ddsrl::learner {
 // Monte-Carlo returns minus the value; lambda = 0 one-step TD errors.
 void compute_gae(const core::Rollout& rollout, float gamma, float lambda, Eigen::VectorXf& advantages);
 
+// Shifts and scales `advantages` to mean 0 and standard deviation 1 (plus 1e-8 in the
+// denominator), the usual variance reduction before a policy-gradient step.
+void normalize_advantages(Eigen::VectorXf& advantages);
+
 }  // namespace ddsrl::learner

@@ -60,11 +60,7 @@ PpoStats Ppo::update(const core::Rollout& r, float progress_remaining) {
         cont_actions.resize(r.continuous_actions.rows(), mb);
         for (int j = 0; j < mb; ++j) cont_actions.col(j) = r.continuous_actions.col(order[start + j]);
       }
-      if (c.normalize_advantage && mb > 1) {
-        const float mean = adv.mean();
-        const float std = std::sqrt((adv.array() - mean).square().mean());
-        adv = (adv.array() - mean) / (std + 1e-8f);
-      }
+      if (c.normalize_advantage && mb > 1) normalize_advantages(adv);
 
       // Policy: L = -mean(min(ratio A, clip(ratio) A)) - ent_coef mean(H).
       const Matrix& out = pi.forward(obs, pi_cache);

@@ -74,10 +74,7 @@ TrpoStats Trpo::update(const core::Rollout& r) {
   Vector adv;
   compute_gae(r, c.gamma, c.gae_lambda, adv);
   const Vector returns = adv + r.value;
-  if (c.normalize_advantage && adv.size() > 1) {
-    const float mean = adv.mean();
-    adv = (adv.array() - mean) / (std::sqrt((adv.array() - mean).square().mean()) + 1e-8f);
-  }
+  if (c.normalize_advantage && adv.size() > 1) normalize_advantages(adv);
   const int n = r.size();
   nn::Mlp<float>& pi = policy_.policy();
   const Eigen::Index np = pi.num_params();

@@ -1,0 +1,36 @@
+#include "fleet/episodes.hpp"
+
+#include <cmath>
+
+namespace ddsrl::fleet {
+
+EpisodeStats run_episodes(envs::Env& env, const ActFn& act, int episodes, std::uint64_t first_seed) {
+  std::vector<float> obs(static_cast<std::size_t>(env.spec().observation_space.flat_size()));
+  std::vector<float> continuous;
+  std::vector<double> returns;
+  double steps = 0;
+  const bool discrete_space = env.spec().action_space.is_discrete();
+  for (int e = 0; e < episodes; ++e) {
+    env.reset(first_seed + static_cast<std::uint64_t>(e), obs);
+    double total = 0.0;
+    for (;;) {
+      std::int64_t discrete = 0;
+      act(obs, discrete, continuous);
+      const envs::StepResult r = discrete_space ? env.step(envs::Action::discrete(discrete), obs)
+                                                : env.step(envs::Action::continuous(continuous), obs);
+      total += r.reward;
+      ++steps;
+      if (r.terminated || r.truncated) break;
+    }
+    returns.push_back(total);
+  }
+  EpisodeStats s;
+  s.episodes = episodes;
+  for (double r : returns) s.mean += r / episodes;
+  for (double r : returns) s.std += (r - s.mean) * (r - s.mean) / episodes;
+  s.std = std::sqrt(s.std);
+  s.mean_length = steps / episodes;
+  return s;
+}
+
+}  // namespace ddsrl::fleet
