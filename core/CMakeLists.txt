@@ -6,6 +6,9 @@ add_library(ddsrl_core STATIC
   policy.cpp
   config.cpp
   checkpoint.cpp
-  obs_normalizer.cpp)
+  obs_normalizer.cpp
+  wire.cpp
+  node.cpp
+  dds/participant.cpp)
 target_include_directories(ddsrl_core PUBLIC ${DDSRL_INCLUDE_ROOT})
-target_link_libraries(ddsrl_core PUBLIC Eigen3::Eigen yaml-cpp)
+target_link_libraries(ddsrl_core PUBLIC Eigen3::Eigen yaml-cpp ddsrl_idl nlohmann_json::nlohmann_json)

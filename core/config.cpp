@@ -170,4 +170,10 @@ void ConfigNode::expect_all_used() const {
   for (const ConfigNode& c : children_) c.expect_all_used();
 }
 
+std::string ConfigNode::dump() const {
+  YAML::Emitter out;
+  out << node_;
+  return std::string(out.c_str()) + "\n";
+}
+
 }  // namespace ddsrl::core

@@ -51,6 +51,8 @@ class ConfigNode {
   // Throws ConfigError for the first key of this mapping that was never asked for, listing
   // the known ones. Call on the root after reading everything; children are checked too.
   void expect_all_used() const;
+  // The node as YAML text (after any overrides): what a run folder records as its config.
+  std::string dump() const;
 
   const std::string& file() const { return *file_; }
 

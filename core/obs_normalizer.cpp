@@ -60,4 +60,13 @@ ObsNormalizer ObsNormalizer::load(std::istream& in) {
   return n;
 }
 
+void ObsNormalizer::set_statistics(const Eigen::VectorXd& mean, const Eigen::VectorXd& var, double count) {
+  if (mean.size() != mean_.size() || var.size() != var_.size() || !(var.array() >= 0).all() || !(count > 0)) {
+    throw std::invalid_argument("observation statistics of the wrong size or with negative variance");
+  }
+  mean_ = mean;
+  var_ = var;
+  count_ = count;
+}
+
 }  // namespace ddsrl::core

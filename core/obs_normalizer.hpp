@@ -25,6 +25,9 @@ class ObsNormalizer {
   const Eigen::VectorXd& mean() const { return mean_; }
   const Eigen::VectorXd& var() const { return var_; }
   double count() const { return count_; }
+  // Replaces the statistics (e.g. with a learner's, received with its weights). The sizes
+  // must equal dim() and var must be non-negative; throws std::invalid_argument otherwise.
+  void set_statistics(const Eigen::VectorXd& mean, const Eigen::VectorXd& var, double count);
 
   void save(std::ostream& out) const;
   // Throws std::runtime_error on malformed data.

@@ -6,6 +6,11 @@ add_library(ddsrl_fleet STATIC
   env_demo.cpp
   demo_controllers.cpp
   episodes.cpp
+  policies.cpp
+  fleet_roles.cpp
+  launch_command.cpp
+  child_process.cpp
+  shm_cleanup.cpp
   run_config.cpp
   train_command.cpp
   bench_nn.cpp)
@@ -17,3 +22,5 @@ add_executable(ddsrl main.cpp)
 target_link_libraries(ddsrl PRIVATE ddsrl_fleet)
 # The binary sits at the top of the build tree: build/ddsrl.
 set_target_properties(ddsrl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# Default QoS file and launch preset of this source tree.
+target_compile_definitions(ddsrl_fleet PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

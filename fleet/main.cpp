@@ -4,6 +4,8 @@
 
 #include "fleet/bench_nn.hpp"
 #include "fleet/env_commands.hpp"
+#include "fleet/fleet_roles.hpp"
+#include "fleet/launch_command.hpp"
 #include "fleet/train_command.hpp"
 
 int main(int argc, char** argv) {
@@ -13,6 +15,8 @@ int main(int argc, char** argv) {
   ddsrl::fleet::add_env_commands(app, exit_code);
   ddsrl::fleet::add_train_commands(app, exit_code);
   ddsrl::fleet::add_bench_commands(app, exit_code);
+  ddsrl::fleet::add_role_commands(app, exit_code);
+  ddsrl::fleet::add_launch_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

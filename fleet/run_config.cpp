@@ -108,10 +108,22 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   c.epsilon_fraction = static_cast<float>(q.number("epsilon_fraction", c.epsilon_fraction, 0, 1));
   c.output_gain = q.number("output_gain", c.output_gain, 0, 100);
   c.scale_obs = q.flag("scale_obs", c.scale_obs);
+  core::ConfigNode& f = root.child("fleet");
+  FleetConfig& fc = c.fleet;
+  fc.actors = static_cast<int>(f.integer("actors", fc.actors, 1, 256));
+  fc.envs_per_actor = static_cast<int>(f.integer("envs_per_actor", 0, 0, 4096));
+  fc.publish_every = static_cast<int>(f.integer("publish_every", dqn ? 10 : 1, 1, 1 << 30));
+  fc.max_policy_lag = static_cast<int>(f.integer("max_policy_lag", fc.max_policy_lag, 0, 1000));
+  fc.chunk_steps = static_cast<int>(f.integer("chunk_steps", fc.chunk_steps, 1, 1 << 16));
+  fc.inflight = static_cast<int>(f.integer("inflight", dqn ? 4 : 2, 1, 256));
+  fc.apex_epsilon = f.flag("apex_epsilon", fc.apex_epsilon);
+  fc.queue_capacity = static_cast<int>(f.integer("queue_capacity", 0, 0, 1 << 20));
+  fc.ready_seconds = f.number("ready_seconds", fc.ready_seconds, 1, 3600);
   if (c.learning_starts > c.buffer_size) {
     throw core::ConfigError(path + ": dqn.learning_starts exceeds dqn.buffer_size: learning could never start");
   }
   root.expect_all_used();
+  c.resolved_yaml = root.dump();
   return c;
 }
 

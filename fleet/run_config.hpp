@@ -14,6 +14,19 @@
 
 namespace ddsrl::fleet {
 
+// How `ddsrl launch` and the roles split the run into processes (the `fleet:` section).
+struct FleetConfig {
+  int actors = 4;
+  int envs_per_actor = 0;     // 0: envs / actors (at least 1), so the fleet steps as many envs as `ddsrl train`
+  int publish_every = 0;      // updates between Parameters; 0: 1 on-policy, 10 for DQN
+  int max_policy_lag = 0;     // on-policy: chunks an actor may collect on one version beyond the first
+  int chunk_steps = 16;       // DQN: vector steps per experience chunk
+  int inflight = 0;           // sample requests kept outstanding; 0: 2 on-policy, 4 for DQN
+  bool apex_epsilon = false;  // DQN: one fixed epsilon per actor as in Ape-X (0.4^(1 + 7 i/(N-1)))
+  int queue_capacity = 0;     // on-policy chunks the replay queue holds; 0: 4 x actors
+  double ready_seconds = 60;  // how long launch waits for every process to report ready
+};
+
 struct RunConfig {
   std::string env_id;
   std::vector<std::string> env_options;  // key=value
@@ -43,6 +56,8 @@ struct RunConfig {
   double output_gain = 1.0;  // orthogonal-init gain of the Q head
   bool scale_obs = false;    // map a bounded observation box onto [-1, 1]
   bool normalize_reward = false;  // on-policy: scale rewards by the return's running std
+  FleetConfig fleet;
+  std::string resolved_yaml;  // the config file with overrides applied
 };
 
 // Reads and validates `path` with `overrides` (dotted.key=value) applied first. Throws

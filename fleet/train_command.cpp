@@ -21,6 +21,7 @@
 #include "envs/registry.hpp"
 #include "fleet/demo_controllers.hpp"
 #include "fleet/episodes.hpp"
+#include "fleet/policies.hpp"
 #include "fleet/run_config.hpp"
 #include "learner/a2c.hpp"
 #include "learner/dqn.hpp"
@@ -36,44 +37,6 @@ using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 using EvalResult = EpisodeStats;
-
-// Makes the action function for the evaluation's environment (a controller may read its state).
-using MakeAct = std::function<ActFn(envs::Env& env)>;
-
-// A deterministic policy on fresh seeds (never those training used).
-EvalResult evaluate(const MakeAct& make_act, const std::string& env_id, const std::vector<std::string>& options,
-                    int episodes, std::uint64_t seed) {
-  auto env = envs::make_env(env_id, envs::EnvOptions::parse(env_id, options));
-  return run_episodes(*env, make_act(*env), episodes, 1'000'003ULL * (seed + 1));
-}
-
-// The mode of an actor-critic's action distribution.
-ActFn greedy(core::ActorCritic& policy) {
-  auto rng = std::make_shared<std::mt19937_64>(0);
-  return [&policy, rng](std::span<const float> obs, std::int64_t& discrete, std::vector<float>& continuous) {
-    std::vector<int> d;
-    Eigen::MatrixXf c, normalized;
-    Eigen::VectorXf log_prob, value;
-    policy.normalizer().normalize(Eigen::Map<const Eigen::MatrixXf>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1),
-                                  normalized);
-    policy.act(normalized, *rng, true, d, c, log_prob, value);
-    if (!d.empty()) discrete = d[0];
-    continuous.assign(c.data(), c.data() + c.size());
-  };
-}
-
-// argmax_a Q(s, a), on observations mapped by obs * scale + offset when those are given.
-ActFn greedy(const core::nn::Mlp<float>& q, bool dueling, std::vector<float> scale = {}, std::vector<float> offset = {}) {
-  auto cache = std::make_shared<core::nn::Mlp<float>::Cache>();
-  return [&q, dueling, cache, scale, offset](std::span<const float> obs, std::int64_t& discrete, std::vector<float>&) {
-    Eigen::MatrixXf values, x = Eigen::Map<const Eigen::MatrixXf>(obs.data(), static_cast<Eigen::Index>(obs.size()), 1);
-    for (std::size_t j = 0; j < scale.size(); ++j) x(static_cast<Eigen::Index>(j), 0) = x(static_cast<Eigen::Index>(j), 0) * scale[j] + offset[j];
-    learner::Dqn::q_values(q, dueling, x, *cache, values);
-    Eigen::Index best = 0;
-    values.col(0).maxCoeff(&best);
-    discrete = best;
-  };
-}
 
 struct TrainArgs {
   std::string config;
@@ -149,18 +112,6 @@ class Trainer {
   EvalResult eval_;
 };
 
-json metadata(const RunConfig& c, long env_steps) {
-  return {{"env", c.env_id}, {"env_options", c.env_options}, {"algorithm", c.algorithm}, {"env_steps", env_steps},
-          {"dueling", c.dqn.dueling}};
-}
-
-void write_policy(const std::string& path, const json& meta, const std::function<void(std::ostream&)>& payload) {
-  std::ofstream file(path, std::ios::binary);
-  core::write_checkpoint_header(file, meta.dump());
-  payload(file);
-  if (!file) throw std::runtime_error(path + ": could not write the policy");
-}
-
 // PPO, A2C and TRPO: an actor collecting rollouts and a learner updating on each.
 json train_on_policy(RunConfig& c, const TrainArgs& args) {
   auto venv = envs::make_vector_env(c.env_id, c.envs, envs::EnvOptions::parse(c.env_id, c.env_options));
@@ -205,7 +156,7 @@ json train_on_policy(RunConfig& c, const TrainArgs& args) {
     }
   } while (trainer.keep_going(collector.env_steps(), collector.episodes(), collector.recent_returns(), act, extra));
   if (!args.out.empty()) {
-    write_policy(args.out, metadata(c, collector.env_steps()), [&](std::ostream& o) { policy.save(o); });
+    write_policy(args.out, policy_metadata(c, collector.env_steps()), [&](std::ostream& o) { policy.save(o); });
   }
   return trainer.finish(collector.env_steps(), collector.episodes(), act);
 }
@@ -248,19 +199,8 @@ json train_dqn(RunConfig& c, const TrainArgs& args) {
   learner::Dqn dqn(q, c.dqn);
   actor::QActor actor(*venv, q, c.dqn.dueling, c.seed);
   std::vector<float> obs_scale, obs_offset;
-  if (c.scale_obs) {
-    const envs::Space& box = spec.observation_space;
-    for (std::size_t j = 0; j < box.low.size(); ++j) {
-      const double lo = box.low[j], hi = box.high[j];
-      if (!(hi - lo < 1e30)) {
-        throw core::ConfigError(args.config + ": dqn.scale_obs needs a bounded observation space; dimension " +
-                                std::to_string(j) + " of " + c.env_id + " is unbounded");
-      }
-      obs_scale.push_back(static_cast<float>(2.0 / (hi - lo)));
-      obs_offset.push_back(static_cast<float>(-(hi + lo) / (hi - lo)));
-    }
-    actor.set_obs_transform(obs_scale, obs_offset);
-  }
+  obs_box_transform(c, spec.observation_space, args.config, obs_scale, obs_offset);
+  if (!obs_scale.empty()) actor.set_obs_transform(obs_scale, obs_offset);
   std::vector<replay::NStepBuilder> streams(static_cast<std::size_t>(c.envs), replay::NStepBuilder(c.n_step, c.dqn.gamma));
 
   Trainer trainer(c, args.json);
@@ -301,7 +241,7 @@ json train_dqn(RunConfig& c, const TrainArgs& args) {
                   stats.mean_q, stats.updates);
   } while (trainer.keep_going(actor.env_steps(), actor.episodes(), actor.recent_returns(), act, extra));
   if (!args.out.empty()) {
-    json meta = metadata(c, actor.env_steps());
+    json meta = policy_metadata(c, actor.env_steps());
     meta["obs_scale"] = obs_scale;
     meta["obs_offset"] = obs_offset;
     write_policy(args.out, meta, [&](std::ostream& o) { q.save(o); });

@@ -61,3 +61,7 @@ ddsrl_learning_test(learning_cartpole_a2c cartpole_a2c 1 475)
 ddsrl_learning_test(learning_cartpole_trpo cartpole_trpo 2 475)
 ddsrl_learning_test(learning_pendulum_trpo pendulum_trpo 2 -250)
 ddsrl_learning_test(learning_acrobot_ppo_normalized acrobot_ppo 2 -100)
+
+# core/dds with real participants (each test on its own domain).
+ddsrl_test(dds_test SOURCES core/dds_test.cpp LIBS ddsrl_core)
+target_compile_definitions(dds_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

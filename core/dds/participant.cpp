@@ -1,0 +1,335 @@
+#include "core/dds/participant.hpp"
+
+#include <fastdds/dds/core/status/PublicationMatchedStatus.hpp>
+#include <fastdds/dds/core/status/SubscriptionMatchedStatus.hpp>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "idl/ddsrlPubSubTypes.h"
+
+namespace ddsrl::core::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+
+// Wire type -> its generated type support and topic kind.
+template <class T>
+struct Topic;
+template <>
+struct Topic<msg::Experience> {
+  using Support = msg::ExperiencePubSubType;
+  static constexpr const char* kName = "ddsrl/experience";
+};
+template <>
+struct Topic<msg::Parameters> {
+  using Support = msg::ParametersPubSubType;
+  static constexpr const char* kName = "ddsrl/parameters";
+};
+template <>
+struct Topic<msg::SampleRequest> {
+  using Support = msg::SampleRequestPubSubType;
+  static constexpr const char* kName = "ddsrl/sample_request";
+};
+template <>
+struct Topic<msg::SampleReply> {
+  using Support = msg::SampleReplyPubSubType;
+  static constexpr const char* kName = "ddsrl/sample_reply";
+};
+template <>
+struct Topic<msg::Priorities> {
+  using Support = msg::PrioritiesPubSubType;
+  static constexpr const char* kName = "ddsrl/priorities";
+};
+template <>
+struct Topic<msg::Status> {
+  using Support = msg::StatusPubSubType;
+  static constexpr const char* kName = "ddsrl/status";
+};
+template <>
+struct Topic<msg::Control> {
+  using Support = msg::ControlPubSubType;
+  static constexpr const char* kName = "ddsrl/control";
+};
+
+std::mutex& loaded_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+constexpr const char* kWriterProfiles[] = {profile::kExperienceWriter, profile::kParametersWriter,
+                                           profile::kRequestWriter,    profile::kReplyWriter,
+                                           profile::kStatusWriter,     profile::kControlWriter};
+constexpr const char* kReaderProfiles[] = {profile::kExperienceReader, profile::kParametersReader,
+                                           profile::kRequestReader,    profile::kReplyReader,
+                                           profile::kStatusReader,     profile::kControlReader};
+
+}  // namespace
+
+void load_qos_file(const std::string& qos_file) {
+  std::lock_guard<std::mutex> lock(loaded_mutex());
+  // Fast DDS keeps profiles in one process-wide registry keyed by name, so a second file
+  // with the same profile names cannot be loaded beside the first.
+  static std::string loaded;
+  if (loaded == qos_file) return;
+  if (!loaded.empty()) {
+    throw DdsError(qos_file + ": this process already uses the QoS profiles of " + loaded +
+                   "; Fast DDS allows one file per process");
+  }
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  if (factory->load_XML_profiles_file(qos_file) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError(qos_file + ": not a loadable Fast DDS profile file (missing, unreadable or invalid XML; "
+                              "Fast DDS's log above says where)");
+  }
+  // Profiles of one file may shadow another's: after loading, every name must resolve.
+  fdds::DomainParticipantQos participant_qos;
+  if (factory->get_participant_qos_from_profile(profile::kParticipant, participant_qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError(qos_file + ": no participant profile named '" + profile::kParticipant + "'");
+  }
+  // Writer and reader profiles can only be looked up through an entity; a disabled
+  // participant on domain 0 costs nothing on the wire.
+  fdds::DomainParticipantFactoryQos factory_qos;
+  factory->get_qos(factory_qos);
+  const bool autoenable = factory_qos.entity_factory().autoenable_created_entities;
+  factory_qos.entity_factory().autoenable_created_entities = false;
+  factory->set_qos(factory_qos);
+  fdds::DomainParticipant* probe = factory->create_participant(0, participant_qos);
+  factory_qos.entity_factory().autoenable_created_entities = autoenable;
+  factory->set_qos(factory_qos);
+  if (probe == nullptr) throw DdsError(qos_file + ": profile '" + profile::kParticipant + "' is refused by Fast DDS");
+  std::string missing;
+  fdds::Publisher* publisher = probe->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  fdds::Subscriber* subscriber = probe->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  for (const char* name : kWriterProfiles) {
+    fdds::DataWriterQos qos;
+    if (missing.empty() && publisher->get_datawriter_qos_from_profile(name, qos) != ReturnCode_t::RETCODE_OK) {
+      missing = name;
+    }
+  }
+  for (const char* name : kReaderProfiles) {
+    fdds::DataReaderQos qos;
+    if (missing.empty() && subscriber->get_datareader_qos_from_profile(name, qos) != ReturnCode_t::RETCODE_OK) {
+      missing = name;
+    }
+  }
+  probe->delete_contained_entities();
+  factory->delete_participant(probe);
+  if (!missing.empty()) throw DdsError(qos_file + ": no profile named '" + missing + "'");
+  loaded = qos_file;
+}
+
+struct Participant::Impl {
+  fdds::DomainParticipant* participant = nullptr;
+  fdds::Publisher* publisher = nullptr;
+  fdds::Subscriber* subscriber = nullptr;
+  std::mutex mutex;
+  std::map<std::string, fdds::Topic*> topics;
+
+  template <class T>
+  fdds::Topic* topic() {
+    std::lock_guard<std::mutex> lock(mutex);
+    auto it = topics.find(Topic<T>::kName);
+    if (it != topics.end()) return it->second;
+    fdds::TypeSupport type(new typename Topic<T>::Support());
+    type.register_type(participant);
+    fdds::Topic* t = participant->create_topic(Topic<T>::kName, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    if (t == nullptr) throw DdsError(std::string("cannot create topic ") + Topic<T>::kName);
+    topics.emplace(Topic<T>::kName, t);
+    return t;
+  }
+};
+
+Participant::Participant(const ParticipantOptions& options) : options_(options), impl_(std::make_unique<Impl>()) {
+  load_qos_file(options.qos_file);
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  fdds::DomainParticipantQos qos;
+  factory->get_participant_qos_from_profile(profile::kParticipant, qos);
+  if (!options.name.empty()) qos.name(options.name);
+  impl_->participant = factory->create_participant(static_cast<fdds::DomainId_t>(options.domain), qos);
+  if (impl_->participant == nullptr) {
+    throw DdsError(options.qos_file + ": profile '" + profile::kParticipant + "' could not create a participant on domain " +
+                   std::to_string(options.domain));
+  }
+  fdds::PublisherQos pub_qos = fdds::PUBLISHER_QOS_DEFAULT;
+  pub_qos.partition().push_back(options.run.c_str());
+  impl_->publisher = impl_->participant->create_publisher(pub_qos);
+  fdds::SubscriberQos sub_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+  sub_qos.partition().push_back(options.run.c_str());
+  impl_->subscriber = impl_->participant->create_subscriber(sub_qos);
+  if (impl_->publisher == nullptr || impl_->subscriber == nullptr) {
+    throw DdsError("cannot create the publisher/subscriber for partition '" + options.run + "'");
+  }
+}
+
+Participant::~Participant() {
+  if (impl_->participant == nullptr) return;
+  impl_->participant->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(impl_->participant);
+}
+
+// ---- Writer ----
+
+template <class T>
+struct Writer<T>::Impl {
+  fdds::Publisher* publisher = nullptr;
+  fdds::DataWriter* writer = nullptr;
+};
+
+template <class T>
+Writer<T>::Writer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+template <class T>
+Writer<T>::~Writer() {
+  impl_->publisher->delete_datawriter(impl_->writer);
+}
+
+template <class T>
+bool Writer<T>::write(const T& sample, Clock::time_point deadline) {
+  // write() takes a non-const pointer but does not modify the sample.
+  void* data = const_cast<T*>(&sample);
+  while (!impl_->writer->write(data)) {
+    if (Clock::now() >= deadline) return false;
+  }
+  return true;
+}
+
+template <class T>
+int Writer<T>::matched() const {
+  fdds::PublicationMatchedStatus status;
+  impl_->writer->get_publication_matched_status(status);
+  return status.current_count;
+}
+
+template <class T>
+bool Writer<T>::wait_for_matched(int count, Clock::time_point deadline) const {
+  while (matched() < count) {
+    if (Clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+template <class T>
+std::unique_ptr<Writer<T>> Participant::writer(const std::string& profile_name) {
+  fdds::Topic* topic = impl_->topic<T>();
+  fdds::DataWriterQos qos;
+  if (impl_->publisher->get_datawriter_qos_from_profile(profile_name, qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError(options_.qos_file + ": no profile named '" + profile_name + "'");
+  }
+  auto impl = std::make_unique<typename Writer<T>::Impl>();
+  impl->publisher = impl_->publisher;
+  impl->writer = impl_->publisher->create_datawriter(topic, qos);
+  if (impl->writer == nullptr) {
+    throw DdsError(options_.qos_file + ": profile '" + profile_name + "' is refused for topic " + Topic<T>::kName);
+  }
+  return std::make_unique<Writer<T>>(std::move(impl));
+}
+
+// ---- Reader ----
+
+namespace {
+class NotifyListener : public fdds::DataReaderListener {
+ public:
+  explicit NotifyListener(Signal* signal) : signal_(signal) {}
+  void on_data_available(fdds::DataReader*) override { signal_->notify(); }
+  void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus&) override {
+    signal_->notify();
+  }
+
+ private:
+  Signal* signal_;
+};
+}  // namespace
+
+template <class T>
+struct Reader<T>::Impl {
+  fdds::Subscriber* subscriber = nullptr;
+  fdds::DataReader* reader = nullptr;
+  std::unique_ptr<NotifyListener> listener;
+};
+
+template <class T>
+Reader<T>::Reader(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+template <class T>
+Reader<T>::~Reader() {
+  impl_->subscriber->delete_datareader(impl_->reader);
+}
+
+template <class T>
+bool Reader<T>::take(T& out) {
+  fdds::SampleInfo info;
+  // Skip disposals and unregistrations (no data) until a valid sample or none is left.
+  while (impl_->reader->take_next_sample(&out, &info) == ReturnCode_t::RETCODE_OK) {
+    if (info.valid_data) return true;
+  }
+  return false;
+}
+
+template <class T>
+int Reader<T>::matched() const {
+  fdds::SubscriptionMatchedStatus status;
+  impl_->reader->get_subscription_matched_status(status);
+  return status.current_count;
+}
+
+template <class T>
+bool Reader<T>::wait_for_matched(int count, Clock::time_point deadline) const {
+  while (matched() < count) {
+    if (Clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+template <class T>
+std::unique_ptr<Reader<T>> Participant::reader(const std::string& profile_name, Signal* signal) {
+  fdds::Topic* topic = impl_->topic<T>();
+  fdds::DataReaderQos qos;
+  if (impl_->subscriber->get_datareader_qos_from_profile(profile_name, qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError(options_.qos_file + ": no profile named '" + profile_name + "'");
+  }
+  auto impl = std::make_unique<typename Reader<T>::Impl>();
+  impl->subscriber = impl_->subscriber;
+  if (signal != nullptr) impl->listener = std::make_unique<NotifyListener>(signal);
+  fdds::StatusMask mask = fdds::StatusMask::data_available();
+  mask << fdds::StatusMask::subscription_matched();
+  impl->reader = impl_->subscriber->create_datareader(topic, qos, impl->listener.get(), mask);
+  if (impl->reader == nullptr) {
+    throw DdsError(options_.qos_file + ": profile '" + profile_name + "' is refused for topic " + Topic<T>::kName);
+  }
+  return std::make_unique<Reader<T>>(std::move(impl));
+}
+
+#define DDSRL_INSTANTIATE(T)                                                                  \
+  template class Writer<T>;                                                                   \
+  template class Reader<T>;                                                                   \
+  template std::unique_ptr<Writer<T>> Participant::writer<T>(const std::string&);            \
+  template std::unique_ptr<Reader<T>> Participant::reader<T>(const std::string&, Signal*);
+
+DDSRL_INSTANTIATE(msg::Experience)
+DDSRL_INSTANTIATE(msg::Parameters)
+DDSRL_INSTANTIATE(msg::SampleRequest)
+DDSRL_INSTANTIATE(msg::SampleReply)
+DDSRL_INSTANTIATE(msg::Priorities)
+DDSRL_INSTANTIATE(msg::Status)
+DDSRL_INSTANTIATE(msg::Control)
+#undef DDSRL_INSTANTIATE
+
+}  // namespace ddsrl::core::dds

@@ -1,0 +1,133 @@
+// The one door to Fast DDS (DESIGN.md, "DDS and QoS"): everything else in ddsrl publishes
+// and subscribes through these classes and never includes a Fast DDS header. A Participant is
+// made from a QoS profile file; its topics are `ddsrl/<kind>` (one per wire type of
+// idl/ddsrl.idl) inside the run's partition, so two runs never see each other even on one
+// domain; writers and readers take their QoS from fixed profile names in the same file.
+//
+// Not thread-safe unless stated: one thread creates and destroys entities. Writer::write and
+// Reader::take may be called from different threads on different entities. Writers and
+// readers must be destroyed before the Participant that made them.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "core/dds/signal.hpp"
+#include "idl/ddsrl.h"
+
+namespace ddsrl::core::dds {
+
+using Clock = std::chrono::steady_clock;
+
+// A QoS file that does not load, a missing profile, an entity Fast DDS refuses to create:
+// the message names the file and the profile.
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The profile names every QoS file must define (deploy/qos/*.xml).
+namespace profile {
+inline constexpr const char* kParticipant = "ddsrl.participant";
+inline constexpr const char* kExperienceWriter = "ddsrl.experience.writer";
+inline constexpr const char* kExperienceReader = "ddsrl.experience.reader";
+inline constexpr const char* kParametersWriter = "ddsrl.parameters.writer";
+inline constexpr const char* kParametersReader = "ddsrl.parameters.reader";
+inline constexpr const char* kRequestWriter = "ddsrl.request.writer";  // SampleRequest, Priorities
+inline constexpr const char* kRequestReader = "ddsrl.request.reader";
+inline constexpr const char* kReplyWriter = "ddsrl.reply.writer";  // SampleReply
+inline constexpr const char* kReplyReader = "ddsrl.reply.reader";
+inline constexpr const char* kStatusWriter = "ddsrl.status.writer";  // Status
+inline constexpr const char* kStatusReader = "ddsrl.status.reader";
+inline constexpr const char* kControlWriter = "ddsrl.control.writer";  // Control
+inline constexpr const char* kControlReader = "ddsrl.control.reader";
+}  // namespace profile
+
+// Loads `qos_file` into Fast DDS and checks that it defines every profile above. A process
+// uses one QoS file: loading the same path again does nothing, another path throws. Throws
+// DdsError naming the file and the first missing profile. Thread-safe.
+void load_qos_file(const std::string& qos_file);
+
+template <class T>
+class Writer;
+template <class T>
+class Reader;
+
+struct ParticipantOptions {
+  std::string qos_file;
+  int domain = 0;       // 0..232
+  std::string run;      // the partition
+  std::string name;     // shown by DDS tools, e.g. "actor-2"
+};
+
+class Participant {
+ public:
+  // Loads the QoS file and creates the participant from its `ddsrl.participant` profile.
+  // Throws DdsError on failure.
+  explicit Participant(const ParticipantOptions& options);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  const ParticipantOptions& options() const { return options_; }
+
+  // A writer of T on topic ddsrl/<kind of T> in the run's partition with the QoS of
+  // `profile_name`. Throws DdsError when the profile is missing or Fast DDS refuses.
+  template <class T>
+  std::unique_ptr<Writer<T>> writer(const std::string& profile_name);
+
+  // A reader, likewise. When `signal` is given (it must outlive the reader), it is notified
+  // whenever data arrives.
+  template <class T>
+  std::unique_ptr<Reader<T>> reader(const std::string& profile_name, Signal* signal = nullptr);
+
+  struct Impl;
+
+ private:
+  ParticipantOptions options_;
+  std::unique_ptr<Impl> impl_;
+};
+
+template <class T>
+class Writer {
+ public:
+  ~Writer();
+  // Publishes `sample`. A reliable KEEP_ALL writer whose readers are behind blocks for the
+  // profile's max_blocking_time and then fails; write() retries until `deadline` and returns
+  // false only when it passed (the sample was not sent). Thread-safe.
+  bool write(const T& sample, Clock::time_point deadline);
+  // Readers currently matched. Thread-safe.
+  int matched() const;
+  // Waits until at least `count` readers are matched or `deadline` passes; returns whether
+  // they are.
+  bool wait_for_matched(int count, Clock::time_point deadline) const;
+
+  struct Impl;
+  explicit Writer(std::unique_ptr<Impl> impl);
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+template <class T>
+class Reader {
+ public:
+  ~Reader();
+  // Takes the oldest unread sample into `out`; returns false (and leaves `out` alone) when
+  // there is none. Never blocks. Thread-safe.
+  bool take(T& out);
+  // Writers currently matched.
+  int matched() const;
+  bool wait_for_matched(int count, Clock::time_point deadline) const;
+
+  struct Impl;
+  explicit Reader(std::unique_ptr<Impl> impl);
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ddsrl::core::dds

@@ -1,0 +1,190 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  default.xml: the profile every ddsrl command uses unless given another with (- -qos FILE).
+
+  For: a fleet on one machine (or hosts that reach each other with multicast-free unicast
+  discovery on loopback only), where every experience chunk must arrive. Experience,
+  sample requests/replies and priorities are RELIABLE + KEEP_ALL with resource limits: a slow
+  replay service makes actors wait (back-pressure) instead of losing data. RELIABLE with
+  KEEP_LAST is NOT lossless in Fast DDS 2.9: a slow reader silently loses samples.
+
+  Transport: shared memory between processes on this host (fast, no copies through the
+  kernel) plus UDPv4 restricted to 127.0.0.1 for discovery and as the fallback. Discovery
+  is unicast to 127.0.0.1 (initial peers), so nothing leaves the machine and no multicast is
+  needed. To span hosts use multihost.xml.
+
+  Copy this file and edit it to tune; `ddsrl bench transport - -qos FILE` measures the result.
+  Every profile name below is required (ddsrl checks them on start-up and names any missing).
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <!-- Shared memory: segment_size bounds the largest message in flight per participant;
+           4 MiB holds a 256x256 policy (about 300 KB) many times over. -->
+      <transport_descriptor>
+        <transport_id>ddsrl_shm</transport_id>
+        <type>SHM</type>
+        <segment_size>4194304</segment_size>
+      </transport_descriptor>
+      <!-- UDP on loopback only. maxInitialPeersRange: how many participants per host the
+           unicast discovery probes (a fleet is replay + learner + launcher + N actors). -->
+      <transport_descriptor>
+        <transport_id>ddsrl_udp_loopback</transport_id>
+        <type>UDPv4</type>
+        <interfaceWhiteList>
+          <address>127.0.0.1</address>
+        </interfaceWhiteList>
+        <maxInitialPeersRange>64</maxInitialPeersRange>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <participant profile_name="ddsrl.participant">
+      <rtps>
+        <userTransports>
+          <transport_id>ddsrl_shm</transport_id>
+          <transport_id>ddsrl_udp_loopback</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <!-- A SIGKILLed process is forgotten after leaseDuration: shorter frees its
+                 resources sooner, longer tolerates a stalled process. -->
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
+            <initialAnnouncements>
+              <count>5</count>
+              <period><nanosec>100000000</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
+          <initialPeersList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- Experience (actor -> replay): lossless. max_samples is the writer's chunks in flight:
+         more absorbs bursts, fewer bounds memory and how far an actor can run ahead of the
+         replay's rate limiter (stale experience and a misleading step count). A full
+         history blocks write() for max_blocking_time, after which ddsrl retries. -->
+    <data_writer profile_name="ddsrl.experience.writer">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>16</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>16</max_samples_per_instance>
+          <allocated_samples>8</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+          <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time>
+        </reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <!-- The replay's reader: room for several chunks from every actor (4 actors x 16). -->
+    <data_reader profile_name="ddsrl.experience.reader">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>64</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Parameters (learner -> actors, launcher): only the newest matters. TRANSIENT_LOCAL
+         with KEEP_LAST 1 hands a late or restarted actor the current policy at once. -->
+    <data_writer profile_name="ddsrl.parameters.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+          <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time>
+        </reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="ddsrl.parameters.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Sample requests and priorities (learner -> replay): small and never to be lost. -->
+    <data_writer profile_name="ddsrl.request.writer">
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>256</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>256</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind>
+          <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time></reliability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="ddsrl.request.reader">
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>1024</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Sample replies (replay -> learner): batches the learner asked for; lossless. -->
+    <data_writer profile_name="ddsrl.reply.writer">
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>64</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind>
+          <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time></reliability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="ddsrl.reply.reader">
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>64</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Status heartbeats (every process -> launcher): the newest few are enough. -->
+    <data_writer profile_name="ddsrl.status.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="ddsrl.status.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Control (launcher -> all): stop and checkpoint commands; reliable. -->
+    <data_writer profile_name="ddsrl.control.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+    </data_writer>
+    <data_reader profile_name="ddsrl.control.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+    </data_reader>
+  </profiles>
+</dds>

@@ -1,0 +1,80 @@
+// `ddsrl replay`: the replay tables of #3 served over DDS (DESIGN.md, "The shape"). Experience
+// chunks from any number of actors are validated (replay/chunk_validator) and either turned
+// into n-step transitions per (actor, env) stream and inserted into every transition table
+// (uniform or prioritized), or, for on-policy runs, queued whole. Sample requests are answered
+// in arrival order as the tables' rate limiters allow; priorities are applied as they come.
+//
+// Back-pressure instead of loss: while a table's rate limiter refuses inserts, the service
+// stops taking experience from DDS, so reliable KEEP_ALL writers (default.xml) make actors
+// wait. Requests that cannot be served yet stay queued; nothing blocks the loop, so inserts
+// and samples can never wait on each other.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/dds/participant.hpp"
+#include "core/node.hpp"
+#include "replay/chunk_validator.hpp"
+#include "replay/nstep.hpp"
+#include "replay/table.hpp"
+
+namespace ddsrl::replay {
+
+struct ReplayServiceOptions {
+  core::dds::ParticipantOptions dds;
+  core::NodeId id;  // role "replay"
+  ChunkExpectation expect;
+  // Transition tables, each fed every transition (names must be unique).
+  std::vector<TableOptions> tables;
+  int n_step = 1;
+  float gamma = 0.99f;
+  // On-policy: a FIFO queue of whole rollout chunks, served to learners as table "queue".
+  bool queue = false;
+  std::size_t queue_capacity = 64;  // chunks; a full queue stops taking experience
+};
+
+class ReplayService {
+ public:
+  // Creates the participant and the tables. Throws DdsError or std::invalid_argument.
+  explicit ReplayService(ReplayServiceOptions options);
+  ~ReplayService();
+
+  // Serves until core::stop_requested() or a "stop" Control. Returns 0.
+  int run();
+
+ private:
+  struct Stream;  // n-step state of one (actor, env)
+  void take_experience();
+  void accept(const msg::Experience& chunk);
+  void insert_pending();
+  void serve_requests();
+  void reply_transitions(const msg::SampleRequest& request, Table& table, std::vector<SampledItem>& items);
+  void apply_priorities(const msg::Priorities& p);
+  void checkpoint(const std::string& path);
+  std::string counters() const;
+
+  ReplayServiceOptions options_;
+  core::dds::Signal signal_;
+  std::unique_ptr<core::dds::Participant> participant_;
+  std::unique_ptr<core::NodeLink> link_;
+  std::unique_ptr<core::dds::Reader<msg::Experience>> experience_;
+  std::unique_ptr<core::dds::Reader<msg::SampleRequest>> requests_;
+  std::unique_ptr<core::dds::Reader<msg::Priorities>> priorities_;
+  std::unique_ptr<core::dds::Writer<msg::SampleReply>> replies_;
+  std::vector<std::unique_ptr<Table>> tables_;
+  std::deque<Transition> pending_;  // built but not yet inserted into every table
+  std::size_t pending_table_ = 0;   // tables_[0..pending_table_) already hold pending_.front()
+  std::deque<msg::Experience> queue_;
+  std::deque<msg::SampleRequest> waiting_;
+  std::map<std::pair<std::uint32_t, std::uint32_t>, NStepBuilder> streams_;  // (actor, env)
+  std::map<std::uint32_t, std::pair<std::uint32_t, std::uint64_t>> last_chunk_;  // actor -> (incarnation, number)
+  std::map<std::string, std::uint64_t> rejected_;
+  std::uint64_t chunks_ = 0, steps_ = 0, requests_served_ = 0, gaps_ = 0;
+};
+
+}  // namespace ddsrl::replay
