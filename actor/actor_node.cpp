@@ -70,6 +70,10 @@ struct ActorNode::Loop {
         std::cerr << "actor " << o.id.index << ": refused parameters version " << p.version() << ": " << why << '\n';
         continue;
       }
+      if (!have_weights) {
+        std::cerr << "actor " << o.id.index << ": parameters version " << p.version() << " after "
+                  << link->seconds() << " s\n";
+      }
       have_weights = true;
       version = p.version();
       chunks_at_version = 0;
@@ -195,6 +199,8 @@ int ActorNode::run() {
   }
   loop_->state = "stopping";
   loop_->heartbeat(true);
+  std::cerr << "actor " << loop_->o.id.index << ": stopped after " << loop_->chunk_number << " chunks, "
+            << loop_->env_steps() << " env steps, policy version " << loop_->version << '\n';
   return 0;
 }
 

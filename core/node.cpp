@@ -30,8 +30,10 @@ double NodeLink::seconds() const {
 
 void NodeLink::heartbeat(const std::string& state, const std::function<void(msg::Status&)>& fill, bool force) {
   const auto now = std::chrono::steady_clock::now();
-  if (!force && now - last_ < std::chrono::milliseconds(500)) return;
+  // A change of state is news at once (the launcher waits for "ready").
+  if (!force && state == last_state_ && now - last_ < std::chrono::milliseconds(500)) return;
   last_ = now;
+  last_state_ = state;
   msg::Status s;
   stamp(id_, s);
   s.sequence_number(sequence_++);

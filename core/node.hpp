@@ -46,7 +46,8 @@ class NodeLink {
   double seconds() const;
 
   // Publishes a Status filled by `fill` (after the identity, sequence number, state and clock
-  // are set) when half a second has passed since the last one, or at once with `force`.
+  // are set) when half a second has passed since the last one, when the state changed, or
+  // at once with `force`.
   void heartbeat(const std::string& state, const std::function<void(msg::Status&)>& fill, bool force = false);
 
   // The next Control command for this run, if any (commands of other runs cannot arrive: the
@@ -59,6 +60,7 @@ class NodeLink {
   std::unique_ptr<dds::Reader<msg::Control>> control_;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_{};
   std::uint64_t sequence_ = 0;
+  std::string last_state_;
 };
 
 }  // namespace ddsrl::core

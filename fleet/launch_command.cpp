@@ -291,6 +291,7 @@ class Launcher {
              << (latest_ ? latest_->version() : 0) << ',' << replay_size() << ',' << policy_lag() << ','
              << eval_mean_ << ',' << running << ',' << restarts_ << '\n';
     metrics_.flush();
+    write_status();
     char line[256];
     std::snprintf(line, sizeof line,
                   "%7.1f s  steps %9llu  %8.0f steps/s  episodes %6llu  return(100) %8.2f  version %6llu  replay %7llu  "
@@ -306,6 +307,24 @@ class Launcher {
       std::fprintf(stderr, "%s\n", line);
       last_plain_line_ = t;
     }
+  }
+
+  // status.json: every process's latest counters, rewritten each second (atomically, so a
+  // reader never sees half a file).
+  void write_status() {
+    json processes = json::object();
+    for (const auto& p : procs_) {
+      processes[p->role + "-" + std::to_string(p->index)] = {{"incarnation", p->incarnation},
+                                                            {"ready", p->ready},
+                                                            {"env_steps", p->earlier_steps + p->env_steps},
+                                                            {"policy_version", p->version},
+                                                            {"counters", p->counters}};
+    }
+    const fs::path tmp = run_dir_ / "status.json.tmp";
+    std::ofstream(tmp) << json{{"seconds", since(start_)}, {"env_steps", env_steps()}, {"processes", processes}}.dump(2)
+                       << '\n';
+    std::error_code ec;
+    fs::rename(tmp, run_dir_ / "status.json", ec);
   }
 
   // Evaluates the newest weights; true when they reach the target.
@@ -388,6 +407,9 @@ class Launcher {
     core::stamp(core::NodeId{fleet_.run, "launcher", 0, 0}, stop);
     stop.command("stop");
     control_->write(stop, Clock::now() + std::chrono::milliseconds(300));
+    // Processes started by hand into this run obey it too; they need it delivered before
+    // this writer goes away.
+    control_->wait_for_acknowledgments(Clock::now() + std::chrono::seconds(1));
     auto all_gone = [&] {
       bool gone = true;
       for (auto& p : procs_) gone = (!p->child || p->child->poll()) && gone;

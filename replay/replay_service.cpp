@@ -71,6 +71,7 @@ void ReplayService::take_experience() {
 
 void ReplayService::accept(const msg::Experience& c) {
   ++chunks_;
+  ++chunks_from_[c.index()];
   steps_ += c.reward().size();
   // A restarted actor, or a gap in its chunk numbers (a lossy profile), breaks its streams:
   // n-step returns must never span steps that are not consecutive.
@@ -218,6 +219,9 @@ std::string ReplayService::counters() const {
   c["requests_served"] = requests_served_;
   c["requests_waiting"] = waiting_.size();
   c["stream_breaks"] = gaps_;
+  nlohmann::json from = nlohmann::json::object();
+  for (const auto& [actor, n] : chunks_from_) from[std::to_string(actor)] = n;
+  c["chunks_from"] = from;
   c["pending"] = pending_.size();
   std::uint64_t rejected = 0;
   for (const auto& [why, n] : rejected_) {

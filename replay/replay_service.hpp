@@ -74,6 +74,7 @@ class ReplayService {
   std::map<std::pair<std::uint32_t, std::uint32_t>, NStepBuilder> streams_;  // (actor, env)
   std::map<std::uint32_t, std::pair<std::uint32_t, std::uint64_t>> last_chunk_;  // actor -> (incarnation, number)
   std::map<std::string, std::uint64_t> rejected_;
+  std::map<std::uint32_t, std::uint64_t> chunks_from_;  // accepted, per actor index
   std::uint64_t chunks_ = 0, steps_ = 0, requests_served_ = 0, gaps_ = 0;
 };
 

@@ -63,5 +63,22 @@ ddsrl_learning_test(learning_pendulum_trpo pendulum_trpo 2 -250)
 ddsrl_learning_test(learning_acrobot_ppo_normalized acrobot_ppo 2 -100)
 
 # core/dds with real participants (each test on its own domain).
+ddsrl_test(wire_test SOURCES core/wire_test.cpp LIBS ddsrl_core)
 ddsrl_test(dds_test SOURCES core/dds_test.cpp LIBS ddsrl_core)
 target_compile_definitions(dds_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The fleet: multiprocess tests through `ddsrl launch`, each on its own DDS domain and
+# partition, each bounding its own time (tests/fleet/fleet_test.py).
+set(_fleet_domain 100)
+foreach(case learn-ppo learn-dqn isolation late-actor sigkill sigint)
+  add_test(NAME fleet_${case}
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/fleet/fleet_test.py $<TARGET_FILE:ddsrl>
+                   ${PROJECT_SOURCE_DIR} ${_fleet_domain} ${case})
+  set_tests_properties(fleet_${case} PROPERTIES TIMEOUT 300)
+  math(EXPR _fleet_domain "${_fleet_domain} + 1")
+endforeach()
+# A misbehaving publisher against a real `ddsrl replay` process.
+ddsrl_test(malformed_experience_test SOURCES fleet/malformed_experience_test.cpp LIBS ddsrl_fleet)
+target_compile_definitions(malformed_experience_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           DDSRL_BINARY="$<TARGET_FILE:ddsrl>")
+add_dependencies(malformed_experience_test ddsrl)

@@ -226,6 +226,16 @@ bool Writer<T>::wait_for_matched(int count, Clock::time_point deadline) const {
 }
 
 template <class T>
+bool Writer<T>::wait_for_acknowledgments(Clock::time_point deadline) const {
+  const auto left = std::chrono::duration<double>(deadline - Clock::now()).count();
+  if (left <= 0) return false;
+  const auto sec = static_cast<std::int32_t>(left);
+  const auto nanosec = static_cast<std::uint32_t>((left - sec) * 1e9);
+  return impl_->writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(sec, nanosec)) ==
+         ReturnCode_t::RETCODE_OK;
+}
+
+template <class T>
 std::unique_ptr<Writer<T>> Participant::writer(const std::string& profile_name) {
   fdds::Topic* topic = impl_->topic<T>();
   fdds::DataWriterQos qos;

@@ -104,6 +104,10 @@ class Writer {
   // Waits until at least `count` readers are matched or `deadline` passes; returns whether
   // they are.
   bool wait_for_matched(int count, Clock::time_point deadline) const;
+  // Waits until every matched reader acknowledged every sample written (reliable profiles)
+  // or `deadline` passes; returns whether they did. Call before destroying a writer whose
+  // last samples matter (a stop command): samples die with their writer.
+  bool wait_for_acknowledgments(Clock::time_point deadline) const;
 
   struct Impl;
   explicit Writer(std::unique_ptr<Impl> impl);

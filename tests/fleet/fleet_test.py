@@ -1,0 +1,276 @@
+#!/usr/bin/env python3
+"""Multiprocess integration tests of the DDS fleet, through the real `ddsrl` binary.
+
+Usage: fleet_test.py DDSRL SOURCE_DIR DOMAIN CASE
+
+Each case runs in its own DDS domain (DOMAIN, distinct per ctest entry) and partition (a run
+name with this process's id), bounds its own time, waits on conditions (a line in a log, a
+row in metrics.csv), never on a fixed sleep, and on the way out, pass or fail, kills whatever
+of its run is left and checks that nothing of it remains: no process, no abandoned Fast DDS
+file in /dev/shm.
+
+Cases:
+  learn-ppo      CartPole-v1 PPO fleet of 3 actors reaches 475 through DDS
+  learn-dqn      CartPole-v1 DQN fleet of 3 actors reaches 475 through DDS
+  isolation      two fleets at once on the same domain never see each other's data
+  late-actor     an actor started late gets the current parameters at once and contributes
+  sigkill        an actor killed with SIGKILL is restarted and the run still meets its rule
+  sigint         SIGINT to the launcher ends every child within 5 s, no orphans
+"""
+import fcntl
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+DDSRL, SOURCE, DOMAIN, CASE = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
+CONFIGS = os.path.join(SOURCE, "deploy", "configs")
+TAG = f"t{os.getpid()}"
+failures = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    if not ok:
+        failures.append(what)
+
+
+def wait_for(condition, seconds, what):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise TimeoutError(f"timed out after {seconds} s waiting for {what}")
+
+
+def run_processes(run, roles=(b"replay", b"learner", b"actor")):
+    """Pids of this run's live role processes (their command line names the run)."""
+    pids = []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                args = f.read().split(b"\0")
+            with open(f"/proc/{pid}/stat") as f:
+                state = f.read().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != "Z" and run.encode() in args and b"--run" in args and args[1:2] and args[1] in roles:
+            pids.append(int(pid))
+    return pids
+
+
+def abandoned_shm(before):
+    """Fast DDS files that appeared during the test and whose owner is gone."""
+    left = []
+    for name in set(os.listdir("/dev/shm")) - before:
+        if not (name.startswith("fastrtps_") and name.endswith("_el")):
+            continue
+        try:
+            fd = os.open(os.path.join("/dev/shm", name), os.O_RDONLY)
+        except OSError:
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            left.append(name)
+        except OSError:
+            pass
+        finally:
+            os.close(fd)
+    return left
+
+
+class Launch:
+    """`ddsrl launch` in the background, its stderr kept in a file we can wait on."""
+
+    def __init__(self, tmp, name, config, *extra, domain=DOMAIN):
+        self.run = f"{name}-{TAG}"
+        self.dir = os.path.join(tmp, self.run)
+        self.err_path = os.path.join(tmp, self.run + ".stderr")
+        self.err = open(self.err_path, "w")
+        self.proc = subprocess.Popen(
+            [DDSRL, "launch", os.path.join(CONFIGS, config), "--run", self.run, "--domain", str(domain),
+             "--run-dir", self.dir, "--json", *extra],
+            stdout=subprocess.PIPE, stderr=self.err, text=True)
+
+    def stderr(self):
+        with open(self.err_path) as f:
+            return f.read()
+
+    def wait_ready(self, seconds=60):
+        wait_for(lambda: "processes ready" in self.stderr() or self.proc.poll() is not None, seconds,
+                 f"{self.run} to be ready")
+        if "processes ready" not in self.stderr():
+            raise RuntimeError(f"{self.run} ended before it was ready:\n{self.stderr()}")
+
+    def metrics(self):
+        try:
+            with open(os.path.join(self.dir, "metrics.csv")) as f:
+                rows = f.read().strip().splitlines()
+        except OSError:
+            return []
+        head = rows[0].split(",") if rows else []
+        return [dict(zip(head, r.split(","))) for r in rows[1:]]
+
+    def status(self):
+        try:
+            with open(os.path.join(self.dir, "status.json")) as f:
+                return json.load(f)["processes"]
+        except (OSError, ValueError, KeyError):
+            return {}
+
+    def finish(self, seconds):
+        out, _ = self.proc.communicate(timeout=seconds)
+        lines = out.strip().splitlines()
+        self.summary = json.loads(lines[-1]) if lines else {}
+        with open(os.path.join(self.dir, "summary.json")) as f:
+            self.processes = json.load(f)["processes"]
+        return self.proc.returncode
+
+    def kill(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+        for pid in run_processes(self.run, (b"replay", b"learner", b"actor", b"launch")):
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except OSError:
+                pass
+
+
+def learn(tmp, config):
+    f = Launch(tmp, "learn", config, "--actors", "3")
+    launches.append(f)
+    code = f.finish(240)
+    print(json.dumps(f.summary))
+    check(code == 0, f"launch exits 0 (got {code}: {f.summary.get('reason')})")
+    check(f.summary.get("target_reached") is True, f"evaluation {f.summary.get('eval_mean')} reaches 475")
+    check(f.summary.get("actors") == 3, "three actors")
+    replay = f.processes["replay-0"]["counters"]
+    check(replay.get("rejected", 1) == 0, "the replay rejected nothing")
+    check(set(replay.get("chunks_from", {})) == {"0", "1", "2"}, "every actor's chunks reached the replay")
+    check(os.path.getsize(os.path.join(f.dir, "policy.bin")) > 0, "the final policy is in the run folder")
+    evaluation = subprocess.run([DDSRL, "eval", os.path.join(f.dir, "policy.bin"), "--json"], capture_output=True,
+                                text=True, timeout=120)
+    again = json.loads(evaluation.stdout.strip().splitlines()[-1])
+    check(again["eval_mean"] >= 400, f"ddsrl eval of the saved policy: {again['eval_mean']}")
+    for log in ["replay.log", "learner.log", "actor-0.log", "actor-2.log", "metrics.csv", "config.yaml"]:
+        check(os.path.exists(os.path.join(f.dir, log)), f"run folder has {log}")
+
+
+def isolation(tmp):
+    # Same domain on purpose: only the partition keeps them apart.
+    a = Launch(tmp, "iso-a", "cartpole_dqn.yaml", "--actors", "2", "--set", "seed=1")
+    b = Launch(tmp, "iso-b", "cartpole_ppo.yaml", "--actors", "2", "--set", "seed=2")
+    launches.extend([a, b])
+    codes = [a.finish(240), b.finish(240)]
+    for f, code in zip([a, b], codes):
+        replay = f.processes["replay-0"]["counters"]
+        check(code == 0, f"{f.run} exits 0 (got {code}: {f.summary.get('reason')})")
+        # The other fleet's chunks would carry its run name (rejected as wrong_run) or sizes.
+        check(replay.get("rejected", 1) == 0, f"{f.run}'s replay saw no foreign chunk: {replay}")
+        check(set(replay.get("chunks_from", {})) <= {"0", "1"}, f"{f.run}'s replay heard only its two actors")
+
+
+def late_actor(tmp):
+    # DQN with no target (eval.every 0) and a large budget: runs until we stop it.
+    f = Launch(tmp, "late", "cartpole_dqn.yaml", "--actors", "2", "--set", "eval.every=0",
+               "--set", "stop.env_steps=100000000")
+    launches.append(f)
+    f.wait_ready()
+    wait_for(lambda: any(int(r["policy_version"]) >= 5 for r in f.metrics()), 60, "parameters version 5")
+    log_path = os.path.join(tmp, "late-actor.log")
+    with open(log_path, "w") as log:
+        late = subprocess.Popen([DDSRL, "actor", os.path.join(f.dir, "config.yaml"), "--run", f.run, "--domain",
+                                 str(DOMAIN), "--index", "7"], stdout=log, stderr=log)
+    started = time.monotonic()
+    try:
+        def late_version():
+            with open(log_path) as l:
+                for line in l:
+                    if "parameters version" in line:
+                        return line
+        line = wait_for(late_version, 30, "the late actor's first parameters")
+        got = time.monotonic() - started
+        version = int(line.split("parameters version")[1].split()[0])
+        check(version >= 5, f"the late actor's first parameters are current (version {version}), not the initial ones")
+        check(got < 10, f"received {got:.2f} s after start, at once (transient-local)")
+        # Its experience reaches the replay: the replay's counters, as the launcher's
+        # status.json shows them each second.
+        wait_for(lambda: f.status().get("replay-0", {}).get("counters", {}).get("chunks_from", {}).get("7", 0) >= 3,
+                 30, "three chunks of the late actor in the replay")
+    finally:
+        f.proc.send_signal(signal.SIGINT)
+        code = f.finish(30)
+        late.wait(timeout=30)  # the launcher's stop command reaches it too: same run
+    with open(log_path) as l:
+        text = l.read()
+    print(text.strip())
+    check(late.returncode == 0, f"the late actor obeyed the run's stop command (exit {late.returncode})")
+    chunks = f.processes["replay-0"]["counters"].get("chunks_from", {}).get("7", 0)
+    check(chunks > 0, f"the replay accepted {chunks} chunks from the late actor")
+    check(code == 130, f"launch reports the interruption (exit {code})")
+
+
+def sigkill(tmp):
+    # Budget-only stop (no early target) so the run is still going when we kill an actor.
+    f = Launch(tmp, "kill", "cartpole_ppo.yaml", "--actors", "3", "--set", "eval.every=0",
+               "--set", "stop.env_steps=150000")
+    launches.append(f)
+    f.wait_ready()
+    victims = run_processes(f.run, (b"actor",))
+    check(len(victims) == 3, f"three actor processes ({len(victims)})")
+    os.kill(victims[0], signal.SIGKILL)
+    code = f.finish(240)
+    print(json.dumps(f.summary))
+    check(f.summary.get("actor_restarts", 0) >= 1, f"the launcher restarted the actor ({f.summary.get('actor_restarts')})")
+    check("restarting" in f.stderr(), "and said so")
+    check(code == 0, f"the run still meets its rule (exit {code}: {f.summary.get('reason')})")
+
+
+def sigint(tmp):
+    f = Launch(tmp, "int", "cartpole_ppo.yaml", "--actors", "3", "--set", "eval.every=0",
+               "--set", "stop.env_steps=100000000")
+    launches.append(f)
+    f.wait_ready()
+    children = run_processes(f.run)
+    check(len(children) == 5, f"replay, learner and three actors are running ({len(children)})")
+    t0 = time.monotonic()
+    f.proc.send_signal(signal.SIGINT)
+    code = f.finish(30)
+    took = time.monotonic() - t0
+    wait_for(lambda: not run_processes(f.run), 5, "no process of the run left")
+    check(took < 5.0, f"launcher and every child ended {took:.2f} s after SIGINT")
+    check(code == 130, f"exit status 130 for an interruption (got {code})")
+    check(f.summary.get("reason") == "interrupted", "the summary says interrupted")
+
+
+shm_before = set(os.listdir("/dev/shm"))
+launches = []
+with tempfile.TemporaryDirectory() as tmp:
+    try:
+        {"learn-ppo": lambda: learn(tmp, "cartpole_ppo.yaml"),
+         "learn-dqn": lambda: learn(tmp, "cartpole_dqn.yaml"),
+         "isolation": lambda: isolation(tmp),
+         "late-actor": lambda: late_actor(tmp),
+         "sigkill": lambda: sigkill(tmp),
+         "sigint": lambda: sigint(tmp)}[CASE]()
+    except Exception as e:  # a timeout or a crash is a failure, and still cleans up
+        check(False, f"{type(e).__name__}: {e}")
+        for f in launches:
+            print(f"--- {f.run} stderr ---\n{f.stderr()}")
+    finally:
+        for f in launches:
+            left = run_processes(f.run)
+            f.kill()
+            check(not left, f"no process of {f.run} outlived the test ({left})")
+        left = abandoned_shm(shm_before)
+        check(not left, f"no abandoned Fast DDS file in /dev/shm ({left})")
+print(f"{0 if failures else 1} passed, {len(failures)} failed")
+sys.exit(1 if failures else 0)

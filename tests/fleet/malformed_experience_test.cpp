@@ -1,0 +1,115 @@
+// A process that publishes malformed experience (wrong sizes, NaN, another run's name, an
+// action outside the space) into a real `ddsrl replay` process: the service does not crash,
+// counts each chunk as rejected with its reason, and still accepts the valid one.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "core/dds/participant.hpp"
+#include "fleet/child_process.hpp"
+
+using namespace ddsrl;
+using core::dds::Clock;
+
+namespace {
+
+msg::Experience cartpole_chunk(const std::string& run, std::uint64_t number, int steps) {
+  msg::Experience c;
+  c.run(run);
+  c.role("actor");
+  c.index(3);
+  c.incarnation(1);
+  c.chunk_number(number);
+  c.obs_dim(4);
+  c.action_dim(1);
+  c.envs(1);
+  for (int s = 0; s < steps; ++s) {
+    c.env_index().push_back(0);
+    for (int j = 0; j < 4; ++j) {
+      c.obs().push_back(0.01f * static_cast<float>(s + j));
+      c.next_obs().push_back(0.01f * static_cast<float>(s + j + 1));
+    }
+    c.action().push_back(static_cast<float>(s % 2));
+    c.reward().push_back(1.0f);
+    c.terminated().push_back(false);
+    c.truncated().push_back(false);
+  }
+  return c;
+}
+
+}  // namespace
+
+TEST(MalformedExperience, IsRejectedAndCountedWithoutCrashingTheReplay) {
+  const std::string run = "malformed-" + std::to_string(getpid());
+  const int domain = 150 + static_cast<int>(getpid() % 40);
+  const std::string log = testing::TempDir() + "/" + run + "-replay.log";
+  fleet::ChildProcess replay({DDSRL_BINARY, "replay", DDSRL_SOURCE_DIR "/deploy/configs/cartpole_dqn.yaml", "--run", run,
+                              "--domain", std::to_string(domain)},
+                             log);
+  struct Reap {  // pass or fail, the replay does not outlive the test
+    fleet::ChildProcess& p;
+    ~Reap() {
+      p.signal(SIGKILL);
+      while (!p.poll()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  } reap{replay};
+
+  core::dds::Participant me({DDSRL_SOURCE_DIR "/deploy/qos/default.xml", domain, run, "malformed-publisher"});
+  core::dds::Signal signal;
+  auto writer = me.writer<msg::Experience>(core::dds::profile::kExperienceWriter);
+  auto status = me.reader<msg::Status>(core::dds::profile::kStatusReader, &signal);
+  ASSERT_TRUE(writer->wait_for_matched(1, Clock::now() + std::chrono::seconds(30))) << "the replay never appeared";
+
+  std::vector<msg::Experience> bad;
+  bad.push_back(cartpole_chunk(run, 0, 8));
+  bad.back().obs().resize(5);  // wrong sizes: obs of 5 floats for 8 steps
+  bad.push_back(cartpole_chunk(run, 1, 8));
+  bad.back().reward()[3] = std::nanf("");  // NaN
+  bad.push_back(cartpole_chunk(run, 2, 8));
+  bad.back().next_obs()[0] = INFINITY;
+  bad.push_back(cartpole_chunk("someone-elses-run", 3, 8));  // another run's name
+  bad.push_back(cartpole_chunk(run, 4, 8));
+  bad.back().action()[0] = 7.0f;  // CartPole has 2 actions
+  bad.push_back(cartpole_chunk(run, 5, 0));  // empty
+  bad.push_back(cartpole_chunk(run, 6, 8));
+  bad.back().env_index()[2] = 9;  // an env the actor does not have
+  bad.push_back(cartpole_chunk(run, 7, 8));
+  bad.back().obs_dim(3);
+  for (const msg::Experience& c : bad) ASSERT_TRUE(writer->write(c, Clock::now() + std::chrono::seconds(10)));
+  ASSERT_TRUE(writer->write(cartpole_chunk(run, 8, 8), Clock::now() + std::chrono::seconds(10)));
+
+  nlohmann::json counters;
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  std::uint64_t seen = 0;
+  bool done = false;
+  while (!done && Clock::now() < deadline) {
+    msg::Status s;
+    while (status->take(s)) {
+      if (s.role() != "replay") continue;
+      counters = nlohmann::json::parse(s.counters());
+      done = counters.value("rejected", 0) + counters.value("chunks", 0) >= 9;
+    }
+    ASSERT_FALSE(replay.poll()) << "the replay died: " << replay.describe_exit();
+    signal.wait_until(seen, std::min(deadline, Clock::now() + std::chrono::milliseconds(100)));
+  }
+  ASSERT_TRUE(done) << "the replay did not account for every chunk: " << counters.dump();
+  EXPECT_EQ(counters.value("chunks", 0), 1) << counters.dump();
+  EXPECT_EQ(counters.value("rejected", 0), 8) << counters.dump();
+  EXPECT_EQ(counters.value("rejected_wrong_sizes", 0), 4) << counters.dump();
+  EXPECT_EQ(counters.value("rejected_non_finite", 0), 2) << counters.dump();
+  EXPECT_EQ(counters.value("rejected_wrong_run", 0), 1) << counters.dump();
+  EXPECT_EQ(counters.value("rejected_bad_action", 0), 1) << counters.dump();
+  EXPECT_FALSE(replay.poll()) << "the replay is still serving";
+
+  // And it stops cleanly when asked.
+  replay.signal(SIGTERM);
+  const auto stop_deadline = Clock::now() + std::chrono::seconds(10);
+  while (!replay.poll() && Clock::now() < stop_deadline) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(replay.poll());
+  EXPECT_TRUE(WIFEXITED(*replay.exit_status()) && WEXITSTATUS(*replay.exit_status()) == 0) << replay.describe_exit();
+}
