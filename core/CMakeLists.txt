@@ -9,6 +9,7 @@ add_library(ddsrl_core STATIC
   obs_normalizer.cpp
   wire.cpp
   node.cpp
-  dds/participant.cpp)
+  dds/participant.cpp
+  dds/raw_pair.cpp)
 target_include_directories(ddsrl_core PUBLIC ${DDSRL_INCLUDE_ROOT})
 target_link_libraries(ddsrl_core PUBLIC Eigen3::Eigen yaml-cpp ddsrl_idl nlohmann_json::nlohmann_json)

@@ -13,7 +13,8 @@ add_library(ddsrl_fleet STATIC
   shm_cleanup.cpp
   run_config.cpp
   train_command.cpp
-  bench_nn.cpp)
+  bench_nn.cpp
+  bench_transport.cpp)
 target_include_directories(ddsrl_fleet PUBLIC ${DDSRL_INCLUDE_ROOT})
 target_link_libraries(ddsrl_fleet PUBLIC ddsrl_envs ddsrl_core ddsrl_actor ddsrl_learner ddsrl_replay CLI11::CLI11
                       nlohmann_json::nlohmann_json)

@@ -1,5 +1,7 @@
 #include "fleet/bench_nn.hpp"
 
+#include "fleet/bench_transport.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -148,6 +150,7 @@ void add_bench_commands(CLI::App& app, int& exit_code) {
   nn->add_option("--repeats", args->repeats, "runs; the median is reported")->capture_default_str()->check(CLI::Range(1, 100));
   nn->add_flag("--json", args->json, "print one JSON object");
   nn->callback([args, &exit_code] { exit_code = run_bench_nn(*args); });
+  add_bench_transport(bench, exit_code);
 }
 
 }  // namespace ddsrl::fleet

@@ -12,11 +12,11 @@ NStepBuilder::NStepBuilder(int n, float gamma) : n_(n), gamma_(gamma) {
 
 void NStepBuilder::emit_front(std::span<const float> next_obs, bool terminated, std::vector<Transition>& out) {
   Transition t;
-  const Step& first = pending_.front();
-  t.obs = first.obs;
-  t.action = first.action;
+  Step& first = pending_.front();
+  t.obs = std::move(first.obs);  // popped below
+  t.action = std::move(first.action);
   float weight = 1.0f;
-  for (const Step& s : pending_) {
+  for (const Step& s : pending_) {  // (rewards only: the front's vectors are moved out)
     t.reward += weight * s.reward;
     weight *= gamma_;
   }

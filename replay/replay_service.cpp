@@ -3,7 +3,6 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <span>
 
 namespace ddsrl::replay {
 
@@ -15,7 +14,8 @@ namespace {
 constexpr int kChunksPerIteration = 16;
 }  // namespace
 
-ReplayService::ReplayService(ReplayServiceOptions options) : options_(std::move(options)) {
+ReplayService::ReplayService(ReplayServiceOptions options)
+    : options_(std::move(options)), ingest_(options_.n_step, options_.gamma) {
   for (const TableOptions& t : options_.tables) tables_.push_back(std::make_unique<Table>(t));
   participant_ = std::make_unique<core::dds::Participant>(options_.dds);
   link_ = std::make_unique<core::NodeLink>(*participant_, options_.id, &signal_);
@@ -73,35 +73,13 @@ void ReplayService::accept(const msg::Experience& c) {
   ++chunks_;
   ++chunks_from_[c.index()];
   steps_ += c.reward().size();
-  // A restarted actor, or a gap in its chunk numbers (a lossy profile), breaks its streams:
-  // n-step returns must never span steps that are not consecutive.
-  auto [it, fresh] = last_chunk_.try_emplace(c.index(), c.incarnation(), c.chunk_number());
-  if (!fresh) {
-    const bool continues = it->second.first == c.incarnation() && it->second.second + 1 == c.chunk_number();
-    if (!continues) {
-      ++gaps_;
-      for (auto s = streams_.begin(); s != streams_.end();) {
-        s = s->first.first == c.index() ? streams_.erase(s) : std::next(s);
-      }
-    }
-    it->second = {c.incarnation(), c.chunk_number()};
-  }
   if (options_.queue) {
     queue_.push_back(c);
     return;
   }
-  const std::size_t obs = c.obs_dim(), act = c.action_dim();
-  std::vector<Transition> ready;
-  for (std::size_t s = 0; s < c.reward().size(); ++s) {
-    const auto key = std::make_pair(c.index(), c.env_index()[s]);
-    auto stream = streams_.find(key);
-    if (stream == streams_.end()) stream = streams_.emplace(key, NStepBuilder(options_.n_step, options_.gamma)).first;
-    stream->second.push(std::span<const float>(c.obs().data() + s * obs, obs),
-                        std::span<const float>(c.action().data() + s * act, act), c.reward()[s],
-                        std::span<const float>(c.next_obs().data() + s * obs, obs), c.terminated()[s],
-                        c.truncated()[s], ready);
-  }
-  for (Transition& t : ready) pending_.push_back(std::move(t));
+  ready_.clear();
+  ingest_.add(c, ready_);
+  for (Transition& t : ready_) pending_.push_back(std::move(t));
 }
 
 void ReplayService::insert_pending() {
@@ -218,7 +196,7 @@ std::string ReplayService::counters() const {
   c["steps"] = steps_;
   c["requests_served"] = requests_served_;
   c["requests_waiting"] = waiting_.size();
-  c["stream_breaks"] = gaps_;
+  c["stream_breaks"] = ingest_.stream_breaks();
   nlohmann::json from = nlohmann::json::object();
   for (const auto& [actor, n] : chunks_from_) from[std::to_string(actor)] = n;
   c["chunks_from"] = from;

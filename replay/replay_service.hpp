@@ -20,7 +20,7 @@
 #include "core/dds/participant.hpp"
 #include "core/node.hpp"
 #include "replay/chunk_validator.hpp"
-#include "replay/nstep.hpp"
+#include "replay/experience_ingest.hpp"
 #include "replay/table.hpp"
 
 namespace ddsrl::replay {
@@ -71,11 +71,11 @@ class ReplayService {
   std::size_t pending_table_ = 0;   // tables_[0..pending_table_) already hold pending_.front()
   std::deque<msg::Experience> queue_;
   std::deque<msg::SampleRequest> waiting_;
-  std::map<std::pair<std::uint32_t, std::uint32_t>, NStepBuilder> streams_;  // (actor, env)
-  std::map<std::uint32_t, std::pair<std::uint32_t, std::uint64_t>> last_chunk_;  // actor -> (incarnation, number)
+  ExperienceIngest ingest_;
+  std::vector<Transition> ready_;
   std::map<std::string, std::uint64_t> rejected_;
   std::map<std::uint32_t, std::uint64_t> chunks_from_;  // accepted, per actor index
-  std::uint64_t chunks_ = 0, steps_ = 0, requests_served_ = 0, gaps_ = 0;
+  std::uint64_t chunks_ = 0, steps_ = 0, requests_served_ = 0;
 };
 
 }  // namespace ddsrl::replay

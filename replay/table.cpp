@@ -1,5 +1,7 @@
 #include "replay/table.hpp"
 
+#include <algorithm>
+
 #include "core/binary_io.hpp"
 
 #include <cmath>
@@ -29,7 +31,10 @@ Table::Table(TableOptions options)
     : options_(checked(options)),
       sampler_(make_sampler(options_.sampler, options_.priority_exponent)),
       limiter_(options_.rate_limiter),
-      rng_(options_.seed) {}
+      rng_(options_.seed) {
+  // Sized up front: a growing hash table would rehash (and fault pages in) on the insert path.
+  items_.reserve(std::min<std::size_t>(options_.capacity, 1 << 20));
+}
 
 bool Table::insert_locked(Transition& item, double priority, Key* key) {
   if (!limiter_.can_insert()) return false;
@@ -175,7 +180,12 @@ void Table::save(std::ostream& out) const {
   rng_state << rng_;
   put_string(out, rng_state.str());
   put<std::uint64_t>(out, items_.size());
-  for (const auto& [key, s] : items_) {
+  std::vector<Key> keys;
+  keys.reserve(items_.size());
+  for (const auto& entry : items_) keys.push_back(entry.first);
+  std::sort(keys.begin(), keys.end());
+  for (const Key key : keys) {
+    const Stored& s = items_.at(key);
     put<std::uint64_t>(out, key);
     put<double>(out, s.priority);
     put<std::int32_t>(out, s.times_sampled);

@@ -11,7 +11,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <iosfwd>
-#include <map>
+#include <unordered_map>
 #include <memory>
 #include <mutex>
 #include <random>
@@ -88,7 +88,7 @@ class Table {
   std::unique_ptr<Sampler> sampler_;
   FifoRemover remover_;
   RateLimiter limiter_;
-  std::map<Key, Stored> items_;  // ordered by key = insertion order, for checkpoints
+  std::unordered_map<Key, Stored> items_;  // checkpoints write them in key (= insertion) order
   Key next_key_ = 1;
   std::int64_t samples_left_ = 0;  // with max_times_sampled: samples the live items can still give
   double max_priority_ = 1.0;
