@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
-  default.xml: the profile every ddsrl command uses unless given another with (- -qos FILE).
+  default.xml: the profile every ddsrl command uses unless given another with (its qos option).
 
   For: a fleet on one machine (or hosts that reach each other with multicast-free unicast
   discovery on loopback only), where every experience chunk must arrive. Experience,
@@ -13,7 +13,7 @@
   is unicast to 127.0.0.1 (initial peers), so nothing leaves the machine and no multicast is
   needed. To span hosts use multihost.xml.
 
-  Copy this file and edit it to tune; `ddsrl bench transport - -qos FILE` measures the result.
+  Copy this file and edit it to tune; `ddsrl bench transport` with the qos option measures the result.
   Every profile name below is required (ddsrl checks them on start-up and names any missing).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">

@@ -60,6 +60,32 @@ with tempfile.TemporaryDirectory() as tmp:
     r = run(["eval", bad])
     expect(r.returncode != 0 and "not a ddsrl checkpoint" in r.stderr, f"eval of a non-checkpoint: {r.stderr!r}")
 
+# The fleet's QoS files: one that does not load, or lacks a profile, is an error naming the
+# file and the profile; nothing is started.
+source = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+preset = os.path.join(source, "deploy", "configs", "cartpole_ppo.yaml")
+with tempfile.TemporaryDirectory() as tmp:
+    with open(os.path.join(source, "deploy", "qos", "default.xml")) as f:
+        text = f.read()
+    lacking = os.path.join(tmp, "lacking.xml")
+    with open(lacking, "w") as f:
+        f.write(text.replace('profile_name="ddsrl.parameters.reader"', 'profile_name="renamed.parameters.reader"'))
+    for role in (["replay", preset, "--domain", "231"], ["launch", preset, "--run-dir", os.path.join(tmp, "run")],
+                 ["bench", "transport", "--seconds", "0.1"]):
+        r = run(role + ["--qos", lacking])
+        expect(r.returncode != 0 and lacking in r.stderr and "ddsrl.parameters.reader" in r.stderr,
+               f"{role[0]} names the file and the missing profile: {r.stderr[-300:]!r}")
+    broken = os.path.join(tmp, "broken.xml")
+    with open(broken, "w") as f:
+        f.write(text[: len(text) // 2])
+    r = run(["actor", preset, "--qos", broken, "--domain", "231"])
+    expect(r.returncode != 0 and broken in r.stderr, f"an XML file that does not load is named: {r.stderr[-300:]!r}")
+    normalized = os.path.join(tmp, "normalized.yaml")
+    with open(normalized, "w") as f:
+        f.write("env: CartPole-v1\nalgorithm: ppo\npolicy:\n  normalize_obs: true\n")
+    r = run(["launch", normalized, "--run-dir", os.path.join(tmp, "run2")])
+    expect(r.returncode != 0 and "normalize_obs" in r.stderr, f"the fleet refuses what it cannot run: {r.stderr!r}")
+
 r = run(["no-such-command"])
 expect(r.returncode != 0, "an unknown subcommand exits non-zero")
 

@@ -1,0 +1,201 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  multihost.xml: one fleet across several hosts.
+
+  For: actors on other machines than the replay and learner. Discovery goes through a Fast DDS
+  discovery server (no multicast, which many networks drop): start one on any host,
+    fast-discovery-server -i 0 -l ADDRESS -p 11811
+  edit ADDRESS into the RemoteServer locator below, and start the roles on every host with
+    ddsrl replay|learner|actor CONFIG   with the options qos (this file), run (one name for
+                                        the whole fleet), domain (one id) and, for actors, index
+  (`ddsrl launch` with this file as its qos option runs a whole fleet on one host the same way).
+  Data flows directly between the processes over UDP (shared memory between the processes of
+  one host). QoS as in default.xml: lossless experience with back-pressure.
+
+  Trade-offs: UDP across hosts is slower and less predictable than shared memory; the discovery
+  server is a single point for joining (not for data: a running fleet keeps going while it is
+  down, new processes cannot join).
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <!-- Shared memory still carries traffic between the processes on each host. -->
+      <transport_descriptor>
+        <transport_id>ddsrl_shm</transport_id>
+        <type>SHM</type>
+        <segment_size>4194304</segment_size>
+      </transport_descriptor>
+      <!-- UDPv4 on every interface: hosts reach each other. To pin the fleet to one network,
+           add <interfaceWhiteList><address>10.0.0.5</address></interfaceWhiteList>. -->
+      <transport_descriptor>
+        <transport_id>ddsrl_udp</transport_id>
+        <type>UDPv4</type>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <participant profile_name="ddsrl.participant">
+      <rtps>
+        <userTransports>
+          <transport_id>ddsrl_shm</transport_id>
+          <transport_id>ddsrl_udp</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <!-- Every process is a client of one discovery server; EDIT the address below
+                 to the host that runs `fast-discovery-server -i 0 -l ADDRESS -p 11811`
+                 (server id 0 has the prefix below). No multicast is needed anywhere. -->
+            <discoveryProtocol>CLIENT</discoveryProtocol>
+            <discoveryServersList>
+              <RemoteServer prefix="44.53.00.5f.45.50.52.4f.53.49.4d.41">
+                <metatrafficUnicastLocatorList>
+                  <locator>
+                    <udpv4>
+                      <address>127.0.0.1</address>
+                      <port>11811</port>
+                    </udpv4>
+                  </locator>
+                </metatrafficUnicastLocatorList>
+              </RemoteServer>
+            </discoveryServersList>
+            <!-- Networks drop packets and hosts stall: a longer lease than on one machine. -->
+            <leaseDuration><sec>20</sec></leaseDuration>
+            <leaseAnnouncement><sec>3</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- Experience (actor -> replay): lossless. max_samples is the writer's chunks in flight:
+         more absorbs bursts, fewer bounds memory and how far an actor can run ahead of the
+         replay's rate limiter (stale experience and a misleading step count). A full
+         history blocks write() for max_blocking_time, after which ddsrl retries. -->
+    <data_writer profile_name="ddsrl.experience.writer">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>16</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>16</max_samples_per_instance>
+          <allocated_samples>8</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+          <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time>
+        </reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <!-- The replay's reader: room for several chunks from every actor (4 actors x 16). -->
+    <data_reader profile_name="ddsrl.experience.reader">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>64</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Parameters (learner -> actors, launcher): only the newest matters. TRANSIENT_LOCAL
+         with KEEP_LAST 1 hands a late or restarted actor the current policy at once. -->
+    <data_writer profile_name="ddsrl.parameters.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+          <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time>
+        </reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="ddsrl.parameters.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Sample requests and priorities (learner -> replay): small and never to be lost. -->
+    <data_writer profile_name="ddsrl.request.writer">
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>256</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>256</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind>
+          <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time></reliability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="ddsrl.request.reader">
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>1024</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Sample replies (replay -> learner): batches the learner asked for; lossless. -->
+    <data_writer profile_name="ddsrl.reply.writer">
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>64</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind>
+          <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time></reliability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="ddsrl.reply.reader">
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>64</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Status heartbeats (every process -> launcher): the newest few are enough.
+         TRANSIENT_LOCAL: a launcher whose discovery of a process completes late still gets
+         its latest heartbeat (and sees "ready" at once). -->
+    <data_writer profile_name="ddsrl.status.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="ddsrl.status.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Control (launcher -> all): stop and checkpoint commands; reliable. -->
+    <data_writer profile_name="ddsrl.control.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+    </data_writer>
+    <data_reader profile_name="ddsrl.control.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+    </data_reader>
+  </profiles>
+</dds>

@@ -1,0 +1,196 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  throughput.xml: default.xml tuned for the most experience per second on one machine.
+
+  For: many actors with cheap environments, where the replay service's intake is the limit
+  and a few milliseconds of extra latency do not matter. Still lossless (RELIABLE + KEEP_ALL
+  with resource limits) and on shared memory plus loopback UDP; what changes is the depth of
+  the experience queues (more chunks in flight absorb scheduling hiccups on a busy machine)
+  and asynchronous publication of experience. Parameters, requests, replies, status and
+  control are as in default.xml.
+
+  Trade-offs: memory (up to 128 chunks per actor writer, 512 in the replay's reader, a
+  16 MiB shared-memory segment per process) and freshness: with a rate-limited replay the
+  actors may be further ahead of what the learner has seen.
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <!-- Shared memory: segment_size bounds the largest message in flight per participant;
+           16 MiB: room for deep experience queues of large chunks. -->
+      <transport_descriptor>
+        <transport_id>ddsrl_shm</transport_id>
+        <type>SHM</type>
+        <segment_size>16777216</segment_size>
+      </transport_descriptor>
+      <!-- UDP on loopback only. maxInitialPeersRange: how many participants per host the
+           unicast discovery probes (a fleet is replay + learner + launcher + N actors). -->
+      <transport_descriptor>
+        <transport_id>ddsrl_udp_loopback</transport_id>
+        <type>UDPv4</type>
+        <interfaceWhiteList>
+          <address>127.0.0.1</address>
+        </interfaceWhiteList>
+        <maxInitialPeersRange>64</maxInitialPeersRange>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <participant profile_name="ddsrl.participant">
+      <rtps>
+        <userTransports>
+          <transport_id>ddsrl_shm</transport_id>
+          <transport_id>ddsrl_udp_loopback</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <!-- A SIGKILLed process is forgotten after leaseDuration: shorter frees its
+                 resources sooner, longer tolerates a stalled process. -->
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
+            <initialAnnouncements>
+              <count>5</count>
+              <period><nanosec>100000000</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
+          <initialPeersList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- Experience (actor -> replay): lossless, 8x deeper queues than default.xml and
+         ASYNCHRONOUS publication: write() hands the chunk to Fast DDS's sending thread and
+         returns, so an actor's stepping overlaps its sending. Costs: more memory, more
+         latency under load, actors further ahead of the replay. A full
+         history blocks write() for max_blocking_time, after which ddsrl retries. -->
+    <data_writer profile_name="ddsrl.experience.writer">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>128</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>128</max_samples_per_instance>
+          <allocated_samples>32</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+          <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time>
+        </reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <!-- The replay's reader: 4 actors x 128 chunks. -->
+    <data_reader profile_name="ddsrl.experience.reader">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>512</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>512</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Parameters (learner -> actors, launcher): only the newest matters. TRANSIENT_LOCAL
+         with KEEP_LAST 1 hands a late or restarted actor the current policy at once. -->
+    <data_writer profile_name="ddsrl.parameters.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+          <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time>
+        </reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="ddsrl.parameters.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Sample requests and priorities (learner -> replay): small and never to be lost. -->
+    <data_writer profile_name="ddsrl.request.writer">
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>256</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>256</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind>
+          <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time></reliability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="ddsrl.request.reader">
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>1024</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Sample replies (replay -> learner): batches the learner asked for; lossless. -->
+    <data_writer profile_name="ddsrl.reply.writer">
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>64</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind>
+          <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time></reliability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="ddsrl.reply.reader">
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>64</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Status heartbeats (every process -> launcher): the newest few are enough.
+         TRANSIENT_LOCAL: a launcher whose discovery of a process completes late still gets
+         its latest heartbeat (and sees "ready" at once). -->
+    <data_writer profile_name="ddsrl.status.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="ddsrl.status.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- Control (launcher -> all): stop and checkpoint commands; reliable. -->
+    <data_writer profile_name="ddsrl.control.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+    </data_writer>
+    <data_reader profile_name="ddsrl.control.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+    </data_reader>
+  </profiles>
+</dds>
