@@ -16,6 +16,7 @@ Cases:
   late-actor     an actor started late gets the current parameters at once and contributes
   sigkill        an actor killed with SIGKILL is restarted and the run still meets its rule
   sigint         SIGINT to the launcher ends every child within 5 s, no orphans
+  multihost      the fleet discovers itself through a discovery server (multihost.xml)
 """
 import fcntl
 import json
@@ -251,6 +252,38 @@ def sigint(tmp):
     check(f.summary.get("reason") == "interrupted", "the summary says interrupted")
 
 
+def multihost(tmp):
+    # multihost.xml as a user would edit it: the discovery server's address (here loopback,
+    # on a port of this test's own).
+    port = 11900 + DOMAIN % 100
+    with open(os.path.join(SOURCE, "deploy", "qos", "multihost.xml")) as f:
+        text = f.read()
+    check("<port>11811</port>" in text, "multihost.xml names the discovery server's port")
+    qos = os.path.join(tmp, "multihost.xml")
+    with open(qos, "w") as f:
+        f.write(text.replace("<port>11811</port>", f"<port>{port}</port>"))
+    log_path = os.path.join(tmp, "discovery-server.log")
+    with open(log_path, "w") as log:
+        server = subprocess.Popen(["fast-discovery-server", "-i", "0", "-l", "127.0.0.1", "-p", str(port)],
+                                  stdout=log, stderr=log)
+    try:
+        wait_for(lambda: "Server is running" in open(log_path).read() or server.poll() is not None, 30,
+                 "the discovery server")
+        check(server.poll() is None, "the discovery server runs")
+        f = Launch(tmp, "multihost", "cartpole_ppo.yaml", "--actors", "2", "--qos", qos)
+        launches.append(f)
+        code = f.finish(240)
+        check(code == 0, f"a fleet on multihost.xml meets its rule (exit {code}: {f.summary.get('reason')})")
+        check(f.summary.get("target_reached") is True, "and reaches the target")
+    finally:
+        server.send_signal(signal.SIGINT)  # SIGKILL would leave its shared-memory files behind
+        try:
+            server.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            server.kill()
+            server.wait()
+
+
 shm_before = set(os.listdir("/dev/shm"))
 launches = []
 with tempfile.TemporaryDirectory() as tmp:
@@ -260,7 +293,8 @@ with tempfile.TemporaryDirectory() as tmp:
          "isolation": lambda: isolation(tmp),
          "late-actor": lambda: late_actor(tmp),
          "sigkill": lambda: sigkill(tmp),
-         "sigint": lambda: sigint(tmp)}[CASE]()
+         "sigint": lambda: sigint(tmp),
+         "multihost": lambda: multihost(tmp)}[CASE]()
     except Exception as e:  # a timeout or a crash is a failure, and still cleans up
         check(False, f"{type(e).__name__}: {e}")
         for f in launches:
