@@ -9,6 +9,7 @@ add_library(ddsrl_fleet STATIC
   policies.cpp
   fleet_roles.cpp
   launch_command.cpp
+  control_command.cpp
   child_process.cpp
   shm_cleanup.cpp
   run_config.cpp

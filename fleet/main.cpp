@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "fleet/bench_nn.hpp"
+#include "fleet/control_command.hpp"
 #include "fleet/env_commands.hpp"
 #include "fleet/fleet_roles.hpp"
 #include "fleet/launch_command.hpp"
@@ -17,6 +18,7 @@ int main(int argc, char** argv) {
   ddsrl::fleet::add_bench_commands(app, exit_code);
   ddsrl::fleet::add_role_commands(app, exit_code);
   ddsrl::fleet::add_launch_command(app, exit_code);
+  ddsrl::fleet::add_control_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -59,6 +59,7 @@ int LearnerNode::run() {
       const std::uint32_t batch = on_policy_ ? 1U : static_cast<std::uint32_t>(options_.dqn.batch_size);
       for (int i = 0; i < options_.inflight; ++i) request(batch);
       requested = true;
+      requested_at_ = Clock::now();
     }
     msg::SampleReply reply;
     while (!stopping && replies_->take(reply)) {
@@ -84,7 +85,11 @@ int LearnerNode::run() {
       s.policy_version(version_);
       s.counters(counters());
     });
+    // Time spent here with requests out is time the pipeline did not hide a round trip
+    // (or the rate limiter held the learner back): the idle fraction in the counters.
+    const auto idle_from = Clock::now();
     signal_.wait_until(seen, Clock::now() + std::chrono::milliseconds(50));
+    if (requested) idle_seconds_ += std::chrono::duration<double>(Clock::now() - idle_from).count();
   }
   publish();
   link_->heartbeat("stopping", [&](msg::Status& s) {
@@ -216,6 +221,12 @@ void LearnerNode::checkpoint(const std::string& path) {
   if (!file) std::cerr << "learner: could not write the checkpoint " << path << '\n';
 }
 
+double LearnerNode::idle_fraction() const {
+  if (requested_at_ == Clock::time_point{}) return 1.0;
+  const double busy_and_idle = std::chrono::duration<double>(Clock::now() - requested_at_).count();
+  return busy_and_idle > 0 ? idle_seconds_ / busy_and_idle : 1.0;
+}
+
 std::string LearnerNode::counters() const {
   return nlohmann::json{{"updates", updates_},
                         {"version", version_},
@@ -223,6 +234,7 @@ std::string LearnerNode::counters() const {
                         {"stale_chunks_dropped", stale_chunks_},
                         {"policy_lag", policy_lag_},
                         {"requests_outstanding", outstanding_},
+                        {"idle_fraction", idle_fraction()},
                         {"stats", last_stats_}}
       .dump();
 }

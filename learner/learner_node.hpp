@@ -9,6 +9,7 @@
 // DQN: requests transition batches and returns new priorities for prioritized tables.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -66,6 +67,7 @@ class LearnerNode {
   void publish();
   void checkpoint(const std::string& path);
   std::string counters() const;
+  double idle_fraction() const;  // of the time since the first request, spent waiting
 
   LearnerNodeOptions options_;
   bool on_policy_;
@@ -87,6 +89,8 @@ class LearnerNode {
   std::uint64_t version_ = 0, published_ = 0, updates_ = 0, next_request_ = 0, outstanding_ = 0;
   std::uint64_t consumed_steps_ = 0, stale_chunks_ = 0, policy_lag_ = 0;
   std::string last_stats_;
+  std::chrono::steady_clock::time_point requested_at_{};
+  double idle_seconds_ = 0;
 };
 
 }  // namespace ddsrl::learner

@@ -17,6 +17,7 @@ Cases:
   sigkill        an actor killed with SIGKILL is restarted and the run still meets its rule
   sigint         SIGINT to the launcher ends every child within 5 s, no orphans
   multihost      the fleet discovers itself through a discovery server (multihost.xml)
+  checkpoint     `ddsrl control checkpoint` reaches every process; learner and replay write theirs
 """
 import fcntl
 import json
@@ -284,6 +285,27 @@ def multihost(tmp):
             server.wait()
 
 
+def checkpoint(tmp):
+    f = Launch(tmp, "ckpt", "cartpole_dqn.yaml", "--actors", "2", "--set", "eval.every=0",
+               "--set", "stop.env_steps=100000000")
+    launches.append(f)
+    f.wait_ready()
+    wait_for(lambda: any(int(r["policy_version"]) >= 3 for r in f.metrics()), 60, "parameters version 3")
+    path = os.path.join(tmp, "ck")
+    r = subprocess.run([DDSRL, "control", "checkpoint", "--path", path, "--run", f.run, "--domain", str(DOMAIN),
+                        "--expect", "4"], capture_output=True, text=True, timeout=60)
+    check(r.returncode == 0, f"ddsrl control delivered the command to replay, learner and 2 actors: {r.stdout}{r.stderr}")
+    wait_for(lambda: os.path.exists(path) and os.path.exists(path + ".replay.table"), 30, "both checkpoint files")
+    # The learner's checkpoint is a policy file; the replay's a table checkpoint with items.
+    wait_for(lambda: os.path.getsize(path + ".replay.table") > 1000, 30, "the replay's table on disk")
+    ev = subprocess.run([DDSRL, "eval", path, "--episodes", "3", "--json"], capture_output=True, text=True, timeout=60)
+    check(ev.returncode == 0, f"the learner's checkpoint evaluates: {ev.stderr[-200:]}")
+    f.proc.send_signal(signal.SIGINT)
+    check(f.finish(30) == 130, "the fleet kept running until interrupted")
+    check(f.processes["learner-0"]["restarts"] == 0 and f.processes["replay-0"]["restarts"] == 0,
+          "checkpointing stopped nothing")
+
+
 shm_before = set(os.listdir("/dev/shm"))
 launches = []
 with tempfile.TemporaryDirectory() as tmp:
@@ -294,7 +316,8 @@ with tempfile.TemporaryDirectory() as tmp:
          "late-actor": lambda: late_actor(tmp),
          "sigkill": lambda: sigkill(tmp),
          "sigint": lambda: sigint(tmp),
-         "multihost": lambda: multihost(tmp)}[CASE]()
+         "multihost": lambda: multihost(tmp),
+         "checkpoint": lambda: checkpoint(tmp)}[CASE]()
     except Exception as e:  # a timeout or a crash is a failure, and still cleans up
         check(False, f"{type(e).__name__}: {e}")
         for f in launches:
