@@ -19,6 +19,7 @@
 #include "core/wire.hpp"
 #include "fleet/child_process.hpp"
 #include "fleet/fleet_roles.hpp"
+#include "fleet/shm_cleanup.hpp"
 #include "replay/chunk_validator.hpp"
 #include "replay/experience_ingest.hpp"
 #include "replay/table.hpp"
@@ -179,6 +180,8 @@ class Bench {
   ~Bench() {
     std::error_code ec;
     fs::remove_all(tmp_, ec);
+    // Port files of this benchmark's domain that Fast DDS leaves behind (see shm_cleanup).
+    remove_abandoned_fastdds_files({}, domain_);
   }
 
   std::vector<std::string> child_args(const std::string& child, const std::string& mode, const std::string& partition,

@@ -55,15 +55,6 @@ core::PolicySpec policy_spec(const RunConfig& c, const Spaces& s) {
   return p;
 }
 
-core::nn::MlpSpec q_spec(const RunConfig& c, const Spaces& s) {
-  core::nn::MlpSpec net;
-  net.sizes.push_back(s.obs_dim);
-  for (int h : c.policy.hidden) net.sizes.push_back(h);
-  net.sizes.push_back(s.num_actions + (c.dqn.dueling ? 1 : 0));
-  net.hidden = c.policy.activation;
-  return net;
-}
-
 int envs_per_actor(const RunConfig& c) {
   return c.fleet.envs_per_actor > 0 ? c.fleet.envs_per_actor : std::max(1, c.envs / c.fleet.actors);
 }
@@ -92,18 +83,8 @@ replay::ReplayServiceOptions replay_options(const RunConfig& c, const FleetArgs&
     o.queue_capacity = static_cast<std::size_t>(c.fleet.queue_capacity > 0 ? c.fleet.queue_capacity : 4 * c.fleet.actors);
     return o;
   }
-  replay::TableOptions t;
-  t.name = "replay";
-  t.capacity = static_cast<std::size_t>(c.buffer_size);
-  t.sampler = c.sampler;
-  t.priority_exponent = c.priority_exponent;
-  t.seed = c.seed + 2;
-  t.rate_limiter.min_size_to_sample = c.learning_starts;
-  t.rate_limiter.samples_per_insert = c.samples_per_insert;
   // The learner keeps `inflight` whole batches waiting: the buffer must admit them all.
-  t.rate_limiter.error_buffer = c.error_buffer > 0 ? c.error_buffer
-                                                   : c.samples_per_insert + c.dqn.batch_size * (c.fleet.inflight + 1);
-  o.tables.push_back(t);
+  o.tables.push_back(dqn_table_options(c, path, c.fleet.inflight + 1));
   o.n_step = c.n_step;
   o.gamma = c.dqn.gamma;
   return o;
@@ -126,7 +107,7 @@ learner::LearnerNodeOptions learner_options(const RunConfig& c, const FleetArgs&
   o.trpo = c.trpo;
   o.chunks_per_update = c.fleet.actors;
   o.max_policy_lag = c.fleet.max_policy_lag;
-  o.q_spec = q_spec(c, s);
+  o.q_spec = q_network_spec(c, s.obs_dim, s.num_actions);
   o.q_output_gain = c.output_gain;
   o.dqn = c.dqn;
   o.prioritized = c.sampler == "prioritized";
@@ -159,7 +140,7 @@ actor::ActorNodeOptions actor_options(const RunConfig& c, const FleetArgs& a, co
   o.max_policy_lag = c.fleet.max_policy_lag;
   o.scale_rewards = c.normalize_reward;
   o.reward_gamma = on_policy_gamma(c);
-  o.q_spec = q_spec(c, s);
+  o.q_spec = q_network_spec(c, s.obs_dim, s.num_actions);
   o.dueling = c.dqn.dueling;
   if (!o.on_policy) obs_box_transform(c, s.observation, path, o.obs_scale, o.obs_offset);
   o.chunk_steps = c.fleet.chunk_steps;

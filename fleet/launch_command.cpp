@@ -107,7 +107,6 @@ class Launcher {
   int run() {
     prepare();
     core::install_stop_handlers();
-    shm_before_ = shm_entries();
     {
       core::dds::Participant participant({fleet_.qos, fleet_.domain, fleet_.run, "launcher"});
       status_ = participant.reader<msg::Status>(core::dds::profile::kStatusReader, &signal_);
@@ -190,6 +189,15 @@ class Launcher {
       if (p->role == role && p->index == index) return p.get();
     }
     return nullptr;
+  }
+
+  // Which Fast DDS files are this run's: those its living processes hold locked.
+  void note_shm_files() {
+    std::set<pid_t> pids;
+    for (const auto& p : procs_) {
+      if (p->child && p->child->running()) pids.insert(p->child->pid());
+    }
+    for (const std::string& f : shm_files_locked_by(pids)) shm_locked_.insert(f);
   }
 
   void take_messages() {
@@ -353,6 +361,10 @@ class Launcher {
     while (failure_.empty()) {
       signal_.wait_until(seen, Clock::now() + std::chrono::milliseconds(100));
       take_messages();
+      if (Clock::now() >= next_shm_check_) {
+        note_shm_files();
+        next_shm_check_ = Clock::now() + std::chrono::milliseconds(250);
+      }
       reap();
       if (!failure_.empty()) break;
       if (core::stop_requested()) {
@@ -403,6 +415,7 @@ class Launcher {
   // Stop command to everyone, then signals for whoever does not listen: within 5 s every
   // child is gone.
   void shutdown() {
+    note_shm_files();
     msg::Control stop;
     core::stamp(core::NodeId{fleet_.run, "launcher", 0, 0}, stop);
     stop.command("stop");
@@ -433,7 +446,7 @@ class Launcher {
   }
 
   void finish() {
-    const int removed = remove_abandoned_fastdds_files(shm_before_);
+    const int removed = remove_abandoned_fastdds_files(shm_locked_, fleet_.domain);
     if (removed > 0) say("removed " + std::to_string(removed) + " abandoned Fast DDS files from /dev/shm");
     const std::uint64_t steps = env_steps();
     // The policy that met the target is the run's result (later updates may be worse: DQN's
@@ -509,7 +522,7 @@ class Launcher {
   actor::ActorNodeOptions actor_;
   std::unique_ptr<PolicyJudge> judge_;
   std::ofstream metrics_;
-  std::set<std::string> shm_before_;
+  std::set<std::string> shm_locked_;  // Fast DDS lock files seen held by this run's processes
   core::dds::Signal signal_;
   std::unique_ptr<core::dds::Reader<msg::Status>> status_;
   std::unique_ptr<core::dds::Reader<msg::Parameters>> params_;
@@ -520,7 +533,7 @@ class Launcher {
   std::uint64_t episodes_ = 0, evaluated_version_ = ~0ULL;
   int restarts_ = 0, exit_code_ = 0, eval_episodes_ = 0;
   double eval_mean_ = NAN, eval_std_ = NAN, wall_ = 0, last_plain_line_ = -10;
-  Clock::time_point launched_ = Clock::now(), start_ = Clock::now();
+  Clock::time_point launched_ = Clock::now(), start_ = Clock::now(), next_shm_check_{};
   std::string stop_reason_ = "env_steps", failure_;
   bool live_line_ = false;
 };

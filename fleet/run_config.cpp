@@ -127,4 +127,34 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   return c;
 }
 
+core::nn::MlpSpec q_network_spec(const RunConfig& c, int obs_dim, int num_actions) {
+  core::nn::MlpSpec net;
+  net.sizes.push_back(obs_dim);
+  for (int h : c.policy.hidden) net.sizes.push_back(h);
+  net.sizes.push_back(num_actions + (c.dqn.dueling ? 1 : 0));
+  net.hidden = c.policy.activation;
+  return net;
+}
+
+replay::TableOptions dqn_table_options(const RunConfig& c, const std::string& config_path, int batches_in_flight) {
+  replay::TableOptions t;
+  t.name = "replay";
+  t.capacity = static_cast<std::size_t>(c.buffer_size);
+  t.sampler = c.sampler;
+  t.priority_exponent = c.priority_exponent;
+  t.seed = c.seed + 2;
+  t.rate_limiter.min_size_to_sample = c.learning_starts;
+  t.rate_limiter.samples_per_insert = c.samples_per_insert;
+  // Whole batches must never deadlock against inserts: 2 * buffer >= spi + batches waiting.
+  const double waiting = static_cast<double>(c.dqn.batch_size) * batches_in_flight;
+  const double minimum_buffer = (c.samples_per_insert + waiting) / 2.0 + 1.0;
+  t.rate_limiter.error_buffer = c.error_buffer > 0 ? c.error_buffer : c.samples_per_insert + waiting;
+  if (t.rate_limiter.error_buffer < minimum_buffer) {
+    throw core::ConfigError(config_path + ": dqn.error_buffer must be at least (samples_per_insert + batch_size x " +
+                            std::to_string(batches_in_flight) + ") / 2 + 1 = " + std::to_string(minimum_buffer) +
+                            " or whole batches could deadlock");
+  }
+  return t;
+}
+
 }  // namespace ddsrl::fleet

@@ -11,6 +11,7 @@
 #include "learner/dqn.hpp"
 #include "learner/ppo.hpp"
 #include "learner/trpo.hpp"
+#include "replay/table.hpp"
 
 namespace ddsrl::fleet {
 
@@ -59,6 +60,16 @@ struct RunConfig {
   FleetConfig fleet;
   std::string resolved_yaml;  // the config file with overrides applied
 };
+
+// DQN's network for an observation of `obs_dim` floats and `num_actions` actions (one more
+// output for a dueling head).
+core::nn::MlpSpec q_network_spec(const RunConfig& c, int obs_dim, int num_actions);
+
+// DQN's replay table. The rate limiter's error buffer must admit `batches_in_flight` whole
+// batches waiting at once (1 in one process; the learner's inflight requests in the fleet), or
+// samples and inserts could block each other; a configured dqn.error_buffer below that is a
+// core::ConfigError naming `config_path`.
+replay::TableOptions dqn_table_options(const RunConfig& c, const std::string& config_path, int batches_in_flight);
 
 // Reads and validates `path` with `overrides` (dotted.key=value) applied first. Throws
 // core::ConfigError naming the file, line and key of the first problem.

@@ -168,34 +168,9 @@ json train_dqn(RunConfig& c, const TrainArgs& args) {
     throw core::ConfigError(args.config + ": algorithm dqn needs a discrete action space; " + c.env_id + " has " +
                             spec.action_space.describe());
   }
-  core::nn::MlpSpec net_spec;
-  net_spec.sizes.push_back(spec.observation_space.flat_size());
-  for (int h : c.policy.hidden) net_spec.sizes.push_back(h);
-  net_spec.sizes.push_back(spec.action_space.n + (c.dqn.dueling ? 1 : 0));
-  net_spec.hidden = c.policy.activation;
-  core::nn::Mlp<float> q(net_spec);
-  {
-    std::mt19937_64 rng(c.seed);
-    std::vector<double> gains(c.policy.hidden.size(), std::sqrt(2.0));
-    gains.push_back(c.output_gain);
-    q.init_orthogonal(rng, gains);
-  }
-  replay::TableOptions table_options;
-  table_options.capacity = static_cast<std::size_t>(c.buffer_size);
-  table_options.sampler = c.sampler;
-  table_options.priority_exponent = c.priority_exponent;
-  table_options.seed = c.seed + 2;
-  table_options.rate_limiter.min_size_to_sample = c.learning_starts;
-  table_options.rate_limiter.samples_per_insert = c.samples_per_insert;
-  // Whole batches must never deadlock against inserts: 2 * buffer >= spi + batch.
-  const double minimum_buffer = (c.samples_per_insert + c.dqn.batch_size) / 2.0 + 1.0;
-  table_options.rate_limiter.error_buffer =
-      c.error_buffer > 0 ? c.error_buffer : c.samples_per_insert + c.dqn.batch_size;
-  if (table_options.rate_limiter.error_buffer < minimum_buffer) {
-    throw core::ConfigError(args.config + ": dqn.error_buffer must be at least (samples_per_insert + batch_size) / 2 + 1 = " +
-                            std::to_string(minimum_buffer) + " or whole batches could deadlock");
-  }
-  replay::Table table(table_options);
+  core::nn::Mlp<float> q(q_network_spec(c, spec.observation_space.flat_size(), spec.action_space.n));
+  learner::Dqn::init_network(q, c.output_gain, c.seed);
+  replay::Table table(dqn_table_options(c, args.config, 1));
   learner::Dqn dqn(q, c.dqn);
   actor::QActor actor(*venv, q, c.dqn.dueling, c.seed);
   std::vector<float> obs_scale, obs_offset;

@@ -105,4 +105,11 @@ DqnStats Dqn::update(const std::vector<core::SampledItem>& batch, float progress
   return stats;
 }
 
+void Dqn::init_network(core::nn::Mlp<float>& q, double output_gain, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<double> gains(static_cast<std::size_t>(q.layers() - 1), std::sqrt(2.0));
+  gains.push_back(output_gain);
+  q.init_orthogonal(rng, gains);
+}
+
 }  // namespace ddsrl::learner

@@ -48,6 +48,10 @@ class Dqn {
   DqnStats update(const std::vector<core::SampledItem>& batch, float progress, std::vector<core::Key>& keys,
                   std::vector<double>& priorities);
 
+  // The initialization every Q network of a run gets (train, fleet learner): orthogonal with
+  // gain sqrt(2) on hidden layers and `output_gain` on the head, from `seed`.
+  static void init_network(core::nn::Mlp<float>& q, double output_gain, std::uint64_t seed);
+
   // Q values for a batch of observations (obs_dim x B) from a network with this learner's
   // head layout (plain or dueling).
   static void q_values(const core::nn::Mlp<float>& net, bool dueling, const Eigen::MatrixXf& obs,

@@ -27,10 +27,7 @@ LearnerNode::LearnerNode(LearnerNodeOptions options)
     }
   } else {
     q_ = std::make_unique<core::nn::Mlp<float>>(options_.q_spec);
-    std::mt19937_64 rng(options_.seed);
-    std::vector<double> gains(options_.q_spec.sizes.size() - 2, std::sqrt(2.0));
-    gains.push_back(options_.q_output_gain);
-    q_->init_orthogonal(rng, gains);
+    Dqn::init_network(*q_, options_.q_output_gain, options_.seed);
     dqn_ = std::make_unique<Dqn>(*q_, options_.dqn);
   }
   participant_ = std::make_unique<core::dds::Participant>(options_.dds);

@@ -26,6 +26,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 DDSRL, SOURCE, DOMAIN, CASE = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
@@ -68,23 +69,61 @@ def run_processes(run, roles=(b"replay", b"learner", b"actor")):
     return pids
 
 
-def abandoned_shm(before):
-    """Fast DDS files that appeared during the test and whose owner is gone."""
-    left = []
-    for name in set(os.listdir("/dev/shm")) - before:
-        if not (name.startswith("fastrtps_") and name.endswith("_el")):
-            continue
-        try:
-            fd = os.open(os.path.join("/dev/shm", name), os.O_RDONLY)
-        except OSError:
-            continue
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            left.append(name)
-        except OSError:
-            pass
-        finally:
-            os.close(fd)
+class ShmWatcher(threading.Thread):
+    """Records which /dev/shm files the test's runs hold locked (/proc/locks) while they run,
+    so that afterwards the test can tell their leftovers from other tests' files."""
+
+    def __init__(self):
+        super().__init__(daemon=True)
+        self.pids, self.names, self.done = set(), set(), threading.Event()
+
+    def run(self):
+        while not self.done.wait(0.1):
+            pids = set(self.pids)
+            for f in launches:
+                pids.update(run_processes(f.run, (b"replay", b"learner", b"actor", b"launch")))
+            inodes = set()
+            try:
+                with open("/proc/locks") as locks:
+                    for line in locks:
+                        parts = line.replace("->", "").split()
+                        if len(parts) >= 6 and parts[1] == "FLOCK" and int(parts[4]) in pids:
+                            inodes.add(int(parts[5].rsplit(":", 1)[1]))
+            except OSError:
+                continue
+            if inodes:
+                for name in os.listdir("/dev/shm"):
+                    try:
+                        if os.stat(os.path.join("/dev/shm", name)).st_ino in inodes:
+                            self.names.add(name)
+                    except OSError:
+                        pass
+
+
+def lock_is_free(path):
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return True
+    except OSError:
+        return False
+    finally:
+        os.close(fd)
+
+
+def leftovers(watcher):
+    """Fast DDS files of this test's runs that outlived them: segments they held whose owner is
+    gone, and port files of this test's domain that no listener holds."""
+    left = [n for n in watcher.names if n.endswith("_el") and lock_is_free(os.path.join("/dev/shm", n))]
+    first = 7400 + 250 * DOMAIN
+    for name in os.listdir("/dev/shm"):
+        if name.startswith("fastrtps_port") and name[13:].isdigit() and first <= int(name[13:]) < first + 250:
+            lock = os.path.join("/dev/shm", name + "_el")
+            if not os.path.exists(lock) or lock_is_free(lock):
+                left.append(name)
     return left
 
 
@@ -306,8 +345,9 @@ def checkpoint(tmp):
           "checkpointing stopped nothing")
 
 
-shm_before = set(os.listdir("/dev/shm"))
 launches = []
+watcher = ShmWatcher()
+watcher.start()
 with tempfile.TemporaryDirectory() as tmp:
     try:
         {"learn-ppo": lambda: learn(tmp, "cartpole_ppo.yaml"),
@@ -327,7 +367,10 @@ with tempfile.TemporaryDirectory() as tmp:
             left = run_processes(f.run)
             f.kill()
             check(not left, f"no process of {f.run} outlived the test ({left})")
-        left = abandoned_shm(shm_before)
-        check(not left, f"no abandoned Fast DDS file in /dev/shm ({left})")
+        watcher.done.set()
+        watcher.join()
+        left = leftovers(watcher)
+        check(not left, f"no abandoned Fast DDS file of the test's runs in /dev/shm ({left}; "
+                        f"{len(watcher.names)} files seen in use)")
 print(f"{0 if failures else 1} passed, {len(failures)} failed")
 sys.exit(1 if failures else 0)

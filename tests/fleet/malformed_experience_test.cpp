@@ -12,6 +12,7 @@
 
 #include "core/dds/participant.hpp"
 #include "fleet/child_process.hpp"
+#include "fleet/shm_cleanup.hpp"
 
 using namespace ddsrl;
 using core::dds::Clock;
@@ -53,17 +54,21 @@ TEST(MalformedExperience, IsRejectedAndCountedWithoutCrashingTheReplay) {
                              log);
   struct Reap {  // pass or fail, the replay does not outlive the test
     fleet::ChildProcess& p;
+    std::set<std::string> locked;
+    int domain;
     ~Reap() {
       p.signal(SIGKILL);
       while (!p.poll()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      fleet::remove_abandoned_fastdds_files(locked, domain);
     }
-  } reap{replay};
+  } reap{replay, {}, domain};
 
   core::dds::Participant me({DDSRL_SOURCE_DIR "/deploy/qos/default.xml", domain, run, "malformed-publisher"});
   core::dds::Signal signal;
   auto writer = me.writer<msg::Experience>(core::dds::profile::kExperienceWriter);
   auto status = me.reader<msg::Status>(core::dds::profile::kStatusReader, &signal);
   ASSERT_TRUE(writer->wait_for_matched(1, Clock::now() + std::chrono::seconds(30))) << "the replay never appeared";
+  reap.locked = fleet::shm_files_locked_by({replay.pid()});
 
   std::vector<msg::Experience> bad;
   bad.push_back(cartpole_chunk(run, 0, 8));
