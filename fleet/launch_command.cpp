@@ -204,7 +204,13 @@ class Launcher {
     msg::Status s;
     while (status_->take(s)) {
       Proc* p = find(s.role(), s.index());
-      if (p == nullptr || s.incarnation() != p->incarnation) continue;  // a previous life's last words
+      if (p == nullptr) {  // a process of this run that the launcher did not start
+        guests_[s.role() + "-" + std::to_string(s.index())] = {
+            {"incarnation", s.incarnation()}, {"state", s.state()}, {"env_steps", s.env_steps()},
+            {"policy_version", s.policy_version()}, {"counters", json::parse(s.counters().empty() ? "{}" : s.counters(), nullptr, false)}};
+        continue;
+      }
+      if (s.incarnation() != p->incarnation) continue;  // a previous life's last words
       if (s.state() == "ready") p->ready = true;
       p->env_steps = s.env_steps();
       p->version = s.policy_version();
@@ -329,7 +335,8 @@ class Launcher {
                                                             {"counters", p->counters}};
     }
     const fs::path tmp = run_dir_ / "status.json.tmp";
-    std::ofstream(tmp) << json{{"seconds", since(start_)}, {"env_steps", env_steps()}, {"processes", processes}}.dump(2)
+    std::ofstream(tmp) << json{{"seconds", since(start_)}, {"env_steps", env_steps()}, {"processes", processes},
+                               {"guests", guests_}}.dump(2)
                        << '\n';
     std::error_code ec;
     fs::rename(tmp, run_dir_ / "status.json", ec);
@@ -421,7 +428,7 @@ class Launcher {
     stop.command("stop");
     control_->write(stop, Clock::now() + std::chrono::milliseconds(300));
     // Processes started by hand into this run obey it too; they need it delivered before
-    // this writer goes away.
+    // this writer goes away (transient-local: also to a reader that matches just now).
     control_->wait_for_acknowledgments(Clock::now() + std::chrono::seconds(1));
     auto all_gone = [&] {
       bool gone = true;
@@ -530,6 +537,7 @@ class Launcher {
   std::vector<std::unique_ptr<Proc>> procs_;
   std::optional<msg::Parameters> latest_, judged_;  // newest; last evaluated
   std::deque<double> recent_;
+  json guests_ = json::object();  // Status of processes started by hand into this run
   std::uint64_t episodes_ = 0, evaluated_version_ = ~0ULL;
   int restarts_ = 0, exit_code_ = 0, eval_episodes_ = 0;
   double eval_mean_ = NAN, eval_std_ = NAN, wall_ = 0, last_plain_line_ = -10;

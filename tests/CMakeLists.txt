@@ -70,7 +70,7 @@ target_compile_definitions(dds_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_D
 # The fleet: multiprocess tests through `ddsrl launch`, each on its own DDS domain and
 # partition, each bounding its own time (tests/fleet/fleet_test.py).
 set(_fleet_domain 100)
-foreach(case learn-ppo learn-dqn isolation late-actor sigkill sigint multihost checkpoint)
+foreach(case learn-ppo learn-dqn isolation late-actor sigkill sigint multihost checkpoint wrong-layout)
   add_test(NAME fleet_${case}
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/fleet/fleet_test.py $<TARGET_FILE:ddsrl>
                    ${PROJECT_SOURCE_DIR} ${_fleet_domain} ${case})

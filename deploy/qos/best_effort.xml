@@ -165,14 +165,22 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 
-    <!-- Control (launcher -> all): stop and checkpoint commands; reliable. -->
+    <!-- Control (launcher -> all): stop and checkpoint commands; reliable. TRANSIENT_LOCAL:
+         a process whose discovery of the launcher completes just after the stop was written
+         (one started by hand a moment ago) still gets it while the launcher waits. -->
     <data_writer profile_name="ddsrl.control.writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
-      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
     </data_writer>
     <data_reader profile_name="ddsrl.control.reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
-      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
     </data_reader>
   </profiles>
 </dds>

@@ -18,6 +18,7 @@ Cases:
   sigint         SIGINT to the launcher ends every child within 5 s, no orphans
   multihost      the fleet discovers itself through a discovery server (multihost.xml)
   checkpoint     `ddsrl control checkpoint` reaches every process; learner and replay write theirs
+  wrong-layout   an actor whose config builds another network refuses the run's parameters
 """
 import fcntl
 import json
@@ -166,6 +167,13 @@ class Launch:
         except (OSError, ValueError, KeyError):
             return {}
 
+    def guests(self):
+        try:
+            with open(os.path.join(self.dir, "status.json")) as f:
+                return json.load(f).get("guests", {})
+        except (OSError, ValueError):
+            return {}
+
     def finish(self, seconds):
         out, _ = self.proc.communicate(timeout=seconds)
         lines = out.strip().splitlines()
@@ -246,6 +254,7 @@ def late_actor(tmp):
         # status.json shows them each second.
         wait_for(lambda: f.status().get("replay-0", {}).get("counters", {}).get("chunks_from", {}).get("7", 0) >= 3,
                  30, "three chunks of the late actor in the replay")
+        wait_for(lambda: "actor-7" in f.guests(), 30, "the launcher to hear the late actor")
     finally:
         f.proc.send_signal(signal.SIGINT)
         code = f.finish(30)
@@ -345,6 +354,32 @@ def checkpoint(tmp):
           "checkpointing stopped nothing")
 
 
+def wrong_layout(tmp):
+    f = Launch(tmp, "layout", "cartpole_dqn.yaml", "--actors", "1", "--set", "eval.every=0",
+               "--set", "stop.env_steps=100000000")
+    launches.append(f)
+    f.wait_ready()
+    log_path = os.path.join(tmp, "odd-actor.log")
+    with open(log_path, "w") as log:
+        odd = subprocess.Popen([DDSRL, "actor", os.path.join(f.dir, "config.yaml"), "--set", "policy.hidden=[32]",
+                                "--run", f.run, "--domain", str(DOMAIN), "--index", "9"], stdout=log, stderr=log)
+    try:
+        line = wait_for(lambda: next((l for l in open(log_path) if "refused parameters" in l), None), 30,
+                        "the refusal in the odd actor's log")
+        print(line.strip())
+        check("does not match" in line and "q 4-32-2" in line, "the refusal names both layouts")
+        check(odd.poll() is None, "the odd actor keeps running (and waiting)")
+        # The launcher has discovered it (its heartbeats arrive) before the run is stopped.
+        wait_for(lambda: "actor-9" in f.guests(), 30, "the launcher to hear the odd actor")
+        check(f.guests()["actor-9"]["state"] == "starting", "it reports that it is still waiting for weights")
+    finally:
+        f.proc.send_signal(signal.SIGINT)
+        f.finish(30)
+        odd.wait(timeout=30)
+    check("9" not in f.processes["replay-0"]["counters"].get("chunks_from", {}),
+          "it published no experience with weights it does not have")
+
+
 launches = []
 watcher = ShmWatcher()
 watcher.start()
@@ -357,7 +392,8 @@ with tempfile.TemporaryDirectory() as tmp:
          "sigkill": lambda: sigkill(tmp),
          "sigint": lambda: sigint(tmp),
          "multihost": lambda: multihost(tmp),
-         "checkpoint": lambda: checkpoint(tmp)}[CASE]()
+         "checkpoint": lambda: checkpoint(tmp),
+         "wrong-layout": lambda: wrong_layout(tmp)}[CASE]()
     except Exception as e:  # a timeout or a crash is a failure, and still cleans up
         check(False, f"{type(e).__name__}: {e}")
         for f in launches:
