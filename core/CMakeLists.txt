@@ -13,3 +13,9 @@ add_library(ddsrl_core STATIC
   dds/raw_pair.cpp)
 target_include_directories(ddsrl_core PUBLIC ${DDSRL_INCLUDE_ROOT})
 target_link_libraries(ddsrl_core PUBLIC Eigen3::Eigen yaml-cpp ddsrl_idl nlohmann_json::nlohmann_json)
+if(DDSRL_SANITIZE)
+  # Linked as an object file into every executable: from a static library the linker would
+  # never pick it, since libasan already defines a (weak) default.
+  add_library(ddsrl_sanitizer_options OBJECT sanitizer_options.cpp)
+  target_link_libraries(ddsrl_core INTERFACE $<TARGET_OBJECTS:ddsrl_sanitizer_options>)
+endif()
