@@ -325,15 +325,21 @@ class Launcher {
 
   // status.json: every process's latest counters, rewritten each second (atomically, so a
   // reader never sees half a file).
-  void write_status() {
+  json processes_json() const {
     json processes = json::object();
     for (const auto& p : procs_) {
       processes[p->role + "-" + std::to_string(p->index)] = {{"incarnation", p->incarnation},
+                                                            {"restarts", p->restarts},
                                                             {"ready", p->ready},
                                                             {"env_steps", p->earlier_steps + p->env_steps},
                                                             {"policy_version", p->version},
                                                             {"counters", p->counters}};
     }
+    return processes;
+  }
+
+  void write_status() {
+    const json processes = processes_json();
     const fs::path tmp = run_dir_ / "status.json.tmp";
     std::ofstream(tmp) << json{{"seconds", since(start_)}, {"env_steps", env_steps()}, {"processes", processes},
                                {"guests", guests_}}.dump(2)
@@ -505,12 +511,8 @@ class Launcher {
                           {"ok", exit_code_ == 0},
                           {"reason", reason},
                           {"shm_files_removed", removed}};
-    json processes = json::object();
-    for (const auto& p : procs_) {
-      processes[p->role + "-" + std::to_string(p->index)] = {
-          {"incarnation", p->incarnation}, {"restarts", p->restarts}, {"counters", p->counters}};
-    }
-    std::ofstream(run_dir_ / "summary.json") << json{{"summary", summary}, {"processes", processes}}.dump(2) << '\n';
+    std::ofstream(run_dir_ / "summary.json") << json{{"summary", summary}, {"processes", processes_json()}}.dump(2)
+                                              << '\n';
     if (exit_code_ != 0) say("failed: " + reason);
     if (args_.json) {
       std::cout << summary.dump() << std::endl;

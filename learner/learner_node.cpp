@@ -45,6 +45,10 @@ int LearnerNode::run() {
   std::uint64_t seen = 0;
   bool stopping = false;
   bool requested = false;
+  const auto fill = [this](msg::Status& s) {
+    s.policy_version(version_);
+    s.counters(counters());
+  };
   while (!stopping && !core::stop_requested()) {
     while (auto command = link_->next_command()) {
       if (command->command() == "stop") stopping = true;
@@ -73,15 +77,9 @@ int LearnerNode::run() {
         if (command->command() == "stop") stopping = true;
         if (command->command() == "checkpoint") checkpoint(command->path());
       }
-      link_->heartbeat("ready", [&](msg::Status& s) {
-        s.policy_version(version_);
-        s.counters(counters());
-      });
+      link_->heartbeat("ready", fill);
     }
-    link_->heartbeat(requested ? "ready" : "starting", [&](msg::Status& s) {
-      s.policy_version(version_);
-      s.counters(counters());
-    });
+    link_->heartbeat(requested ? "ready" : "starting", fill);
     // Time spent here with requests out is time the pipeline did not hide a round trip
     // (or the rate limiter held the learner back): the idle fraction in the counters.
     const auto idle_from = Clock::now();
@@ -89,10 +87,7 @@ int LearnerNode::run() {
     if (requested) idle_seconds_ += std::chrono::duration<double>(Clock::now() - idle_from).count();
   }
   publish();
-  link_->heartbeat("stopping", [&](msg::Status& s) {
-    s.policy_version(version_);
-    s.counters(counters());
-  }, true);
+  link_->heartbeat("stopping", fill, true);
   return 0;
 }
 
