@@ -54,9 +54,7 @@ struct ActorNode::Loop {
   bool keep_going() { return !stopping && !core::stop_requested(); }
 
   void poll_control() {
-    while (auto command = link->next_command()) {
-      if (command->command() == "stop") stopping = true;
-    }
+    if (link->take_commands()) stopping = true;
   }
 
   // Takes every Parameters that arrived and applies the newest acceptable one.

@@ -44,10 +44,14 @@ void NodeLink::heartbeat(const std::string& state, const std::function<void(msg:
   status_->write(s, now + std::chrono::milliseconds(200));
 }
 
-std::optional<msg::Control> NodeLink::next_command() {
+bool NodeLink::take_commands(const std::function<void(const std::string& path)>& checkpoint) {
+  bool stop = false;
   msg::Control c;
-  if (control_->take(c)) return c;
-  return std::nullopt;
+  while (control_->take(c)) {
+    if (c.command() == "stop") stop = true;
+    if (c.command() == "checkpoint" && checkpoint) checkpoint(c.path());
+  }
+  return stop;
 }
 
 }  // namespace ddsrl::core

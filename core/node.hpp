@@ -7,7 +7,6 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
-#include <optional>
 #include <string>
 
 #include "core/dds/participant.hpp"
@@ -50,9 +49,10 @@ class NodeLink {
   // at once with `force`.
   void heartbeat(const std::string& state, const std::function<void(msg::Status&)>& fill, bool force = false);
 
-  // The next Control command for this run, if any (commands of other runs cannot arrive: the
-  // partition keeps them out).
-  std::optional<msg::Control> next_command();
+  // Takes every pending Control command of this run (other runs' cannot arrive: the
+  // partition keeps them out): calls `checkpoint(path)` for each "checkpoint" (when given) and
+  // returns true when a "stop" was among them.
+  bool take_commands(const std::function<void(const std::string& path)>& checkpoint = nullptr);
 
  private:
   NodeId id_;

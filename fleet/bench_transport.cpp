@@ -153,11 +153,12 @@ struct Result {
   std::uint64_t sent = 0, received = 0, transitions = 0, rejected = 0;
   double seconds = 0, bytes = 0;
   std::vector<double> latency_ms;
+  double samples_per_second() const { return seconds > 0 ? received / seconds : NAN; }
   json to_json() const {
     const double s = seconds > 0 ? seconds : NAN;
     return {{"mode", mode},
             {"samples", received},
-            {"samples_per_second", received / s},
+            {"samples_per_second", samples_per_second()},
             {"transitions_per_second", transitions / s},
             {"mb_per_second", bytes / s / 1e6},
             {"loss", sent > 0 ? 1.0 - static_cast<double>(received) / static_cast<double>(sent) : 0.0},
@@ -250,7 +251,7 @@ class Bench {
         if (mode == "replay") {
           ready.clear();
           ingest.add(chunk, ready);
-          for (core::Transition& t : ready) table.try_insert(std::move(t));
+          for (core::Transition& t : ready) table.try_move_in(t);
         }
       }
       if (!got) {
@@ -356,8 +357,7 @@ int run_bench_transport(TransportArgs a) {
               {"transitions_per_chunk", std::max(1, static_cast<int>(a.payload / kTransitionBytes))},
               {"seconds", a.seconds}};
   for (const Result& r : results) out[r.mode] = r.to_json();
-  out["layer_over_raw"] = results[1].to_json()["samples_per_second"].get<double>() /
-                          results[0].to_json()["samples_per_second"].get<double>();
+  out["layer_over_raw"] = results[1].samples_per_second() / results[0].samples_per_second();
   out["parameters"] = params;
   if (a.json) {
     std::cout << out.dump() << std::endl;

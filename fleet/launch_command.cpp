@@ -303,7 +303,7 @@ class Launcher {
     for (const auto& p : procs_) running += p->role == "actor" && p->child && p->child->running();
     metrics_ << t << ',' << steps << ',' << rate << ',' << episodes_ << ',' << mean_recent() << ','
              << (latest_ ? latest_->version() : 0) << ',' << replay_size() << ',' << policy_lag() << ','
-             << eval_mean_ << ',' << running << ',' << restarts_ << '\n';
+             << eval_.mean << ',' << running << ',' << restarts_ << '\n';
     metrics_.flush();
     write_status();
     char line[256];
@@ -357,22 +357,18 @@ class Launcher {
       return false;
     }
     const EpisodeStats e = judge_->evaluate_now();
-    eval_mean_ = e.mean;
-    eval_std_ = e.std;
-    eval_episodes_ = e.episodes;
-    evaluated_version_ = latest_->version();
+    eval_ = e;
     judged_ = latest_;
     return c_.stop_target_return && e.mean >= *c_.stop_target_return;
   }
 
   void watch() {
     const auto ready_deadline = Clock::now() + std::chrono::milliseconds(static_cast<long>(c_.fleet.ready_seconds * 1000));
-    std::uint64_t seen = 0;
     bool started = false;
     double next_report = 1.0;
     long next_eval = c_.eval_every > 0 ? c_.eval_every : -1;
     while (failure_.empty()) {
-      signal_.wait_until(seen, Clock::now() + std::chrono::milliseconds(100));
+      signal_.wait_until(signal_seen_, Clock::now() + std::chrono::milliseconds(100));
       take_messages();
       if (Clock::now() >= next_shm_check_) {
         note_shm_files();
@@ -452,8 +448,7 @@ class Launcher {
       if (since(t0) > 3.5) {
         for (auto& p : procs_) p->child->signal(SIGKILL);
       }
-      std::uint64_t seen = 0;
-      signal_.wait_until(seen, Clock::now() + std::chrono::milliseconds(20));
+      signal_.wait_until(signal_seen_, Clock::now() + std::chrono::milliseconds(20));
     }
     take_messages();
   }
@@ -466,7 +461,7 @@ class Launcher {
     // are noisy); otherwise the newest weights, evaluated now.
     std::string policy_path;
     if (stop_reason_ != "target_return" && latest_ && failure_.empty() && stop_reason_ != "interrupted" &&
-        evaluated_version_ != latest_->version()) {
+        !(judged_ && judged_->version() == latest_->version())) {
       evaluate_latest();
     }
     const std::optional<msg::Parameters>& result = stop_reason_ == "target_return" ? judged_ : latest_;
@@ -475,7 +470,7 @@ class Launcher {
       judge_->save(policy_path, static_cast<long>(steps));
     }
     const bool target = c_.stop_target_return.has_value();
-    const bool reached = target && eval_mean_ >= *c_.stop_target_return;
+    const bool reached = target && eval_.mean >= *c_.stop_target_return;
     std::string reason;
     if (!failure_.empty()) {
       reason = failure_;
@@ -485,7 +480,7 @@ class Launcher {
       exit_code_ = 130;
     } else if (target && !reached) {
       reason = "target return " + std::to_string(*c_.stop_target_return) + " not reached: evaluation " +
-               std::to_string(eval_mean_) + " after " + std::to_string(steps) + " env steps";
+               std::to_string(eval_.mean) + " after " + std::to_string(steps) + " env steps";
       exit_code_ = 2;
     }
     const json summary = {{"run", fleet_.run},
@@ -502,9 +497,9 @@ class Launcher {
                           {"policy_version", latest_ ? latest_->version() : 0},
                           {"actor_restarts", restarts_},
                           {"stop_reason", failure_.empty() ? stop_reason_ : "failed"},
-                          {"eval_mean", std::isnan(eval_mean_) ? json() : json(eval_mean_)},
-                          {"eval_std", std::isnan(eval_std_) ? json() : json(eval_std_)},
-                          {"eval_episodes", eval_episodes_},
+                          {"eval_mean", judged_ ? json(eval_.mean) : json()},
+                          {"eval_std", judged_ ? json(eval_.std) : json()},
+                          {"eval_episodes", eval_.episodes},
                           {"target_return", target ? json(*c_.stop_target_return) : json()},
                           {"target_reached", reached},
                           {"policy", policy_path},
@@ -519,7 +514,7 @@ class Launcher {
     } else {
       std::printf("%s %s with %d actors: %llu env steps in %.1f s (%.0f steps/s), evaluation %.1f; run folder %s\n",
                   c_.env_id.c_str(), c_.algorithm.c_str(), c_.fleet.actors, static_cast<unsigned long long>(steps),
-                  wall_, wall_ > 0 ? steps / wall_ : 0.0, eval_mean_, run_dir_.c_str());
+                  wall_, wall_ > 0 ? steps / wall_ : 0.0, eval_.mean, run_dir_.c_str());
     }
   }
 
@@ -537,12 +532,13 @@ class Launcher {
   std::unique_ptr<core::dds::Reader<msg::Parameters>> params_;
   std::unique_ptr<core::dds::Writer<msg::Control>> control_;
   std::vector<std::unique_ptr<Proc>> procs_;
-  std::optional<msg::Parameters> latest_, judged_;  // newest; last evaluated
+  std::optional<msg::Parameters> latest_, judged_;  // newest; last evaluated (its result: eval_)
+  EpisodeStats eval_{NAN, NAN, NAN, 0};
   std::deque<double> recent_;
   json guests_ = json::object();  // Status of processes started by hand into this run
-  std::uint64_t episodes_ = 0, evaluated_version_ = ~0ULL;
-  int restarts_ = 0, exit_code_ = 0, eval_episodes_ = 0;
-  double eval_mean_ = NAN, eval_std_ = NAN, wall_ = 0, last_plain_line_ = -10;
+  std::uint64_t episodes_ = 0, signal_seen_ = 0;
+  int restarts_ = 0, exit_code_ = 0;
+  double wall_ = 0, last_plain_line_ = -10;
   Clock::time_point launched_ = Clock::now(), start_ = Clock::now(), next_shm_check_{};
   std::string stop_reason_ = "env_steps", failure_;
   bool live_line_ = false;

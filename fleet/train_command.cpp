@@ -206,7 +206,7 @@ json train_dqn(RunConfig& c, const TrainArgs& args) {
                              s.truncated, ready);
     }
     for (core::Transition& t : ready) {
-      while (!table.try_insert(t)) {
+      while (!table.try_move_in(t)) {
         if (!learn()) throw std::logic_error("replay rate limiter allows neither insert nor sample");
       }
     }

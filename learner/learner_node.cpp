@@ -45,19 +45,18 @@ int LearnerNode::run() {
   std::uint64_t seen = 0;
   bool stopping = false;
   bool requested = false;
+  const auto on_checkpoint = [this](const std::string& path) { checkpoint(path); };
+  // A learner asks for rollout chunks one at a time, or for DQN batches.
+  const std::uint32_t batch = on_policy_ ? 1U : static_cast<std::uint32_t>(options_.dqn.batch_size);
   const auto fill = [this](msg::Status& s) {
     s.policy_version(version_);
     s.counters(counters());
   };
   while (!stopping && !core::stop_requested()) {
-    while (auto command = link_->next_command()) {
-      if (command->command() == "stop") stopping = true;
-      if (command->command() == "checkpoint") checkpoint(command->path());
-    }
+    stopping = link_->take_commands(on_checkpoint);
     // Requests go out once the replay service listens and can answer: a request or reply
     // written before its reader matched would reach nobody (the topics are volatile).
     if (!requested && requests_->matched() > 0 && replies_->matched() > 0) {
-      const std::uint32_t batch = on_policy_ ? 1U : static_cast<std::uint32_t>(options_.dqn.batch_size);
       for (int i = 0; i < options_.inflight; ++i) request(batch);
       requested = true;
       requested_at_ = Clock::now();
@@ -67,16 +66,13 @@ int LearnerNode::run() {
       if (reply.learner_index() != options_.id.index || reply.learner_incarnation() != options_.id.incarnation) continue;
       --outstanding_;
       // Ask for the next batch before training on this one: the pipeline stays full.
-      request(on_policy_ ? 1U : static_cast<std::uint32_t>(options_.dqn.batch_size));
+      request(batch);
       if (on_policy_) {
         on_policy_reply(reply);
       } else {
         dqn_reply(reply);
       }
-      if (auto command = link_->next_command()) {
-        if (command->command() == "stop") stopping = true;
-        if (command->command() == "checkpoint") checkpoint(command->path());
-      }
+      stopping = link_->take_commands(on_checkpoint);
       link_->heartbeat("ready", fill);
     }
     link_->heartbeat(requested ? "ready" : "starting", fill);
@@ -101,15 +97,9 @@ void LearnerNode::request(std::uint32_t batch) {
 }
 
 void LearnerNode::on_policy_reply(const msg::SampleReply& reply) {
-  for (const msg::Experience& chunk : reply.chunks()) {
-    // Off by more than the allowed lag: the data of a policy too old to correct for.
-    if (chunk.policy_version() + static_cast<std::uint64_t>(options_.max_policy_lag) < version_) {
-      ++stale_chunks_;
-      continue;
-    }
-    batch_.push_back(chunk);
-  }
-  // Chunks older than the lag allows may have waited here while an update ran.
+  batch_.insert(batch_.end(), reply.chunks().begin(), reply.chunks().end());
+  // Off by more than the allowed lag (on arrival, or after waiting here while an update
+  // ran): the data of a policy too old to correct for.
   std::erase_if(batch_, [&](const msg::Experience& c) {
     const bool stale = c.policy_version() + static_cast<std::uint64_t>(options_.max_policy_lag) < version_;
     stale_chunks_ += stale;

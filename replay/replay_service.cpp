@@ -31,10 +31,7 @@ int ReplayService::run() {
   std::uint64_t seen = 0;
   bool stopping = false;
   while (!stopping && !core::stop_requested()) {
-    while (auto command = link_->next_command()) {
-      if (command->command() == "stop") stopping = true;
-      if (command->command() == "checkpoint") checkpoint(command->path());
-    }
+    stopping = link_->take_commands([this](const std::string& path) { checkpoint(path); });
     msg::Priorities p;
     while (priorities_->take(p)) apply_priorities(p);
     msg::SampleRequest request;
@@ -69,12 +66,12 @@ void ReplayService::take_experience() {
   }
 }
 
-void ReplayService::accept(const msg::Experience& c) {
+void ReplayService::accept(msg::Experience& c) {
   ++chunks_;
   ++chunks_from_[c.index()];
   steps_ += c.reward().size();
   if (options_.queue) {
-    queue_.push_back(c);
+    queue_.push_back(std::move(c));  // the caller's buffer is refilled by the next take
     return;
   }
   ready_.clear();
@@ -85,8 +82,11 @@ void ReplayService::accept(const msg::Experience& c) {
 void ReplayService::insert_pending() {
   while (!pending_.empty()) {
     while (pending_table_ < tables_.size()) {
-      // try_insert takes its item by value and drops it when refused: hand it a copy.
-      if (!tables_[pending_table_]->try_insert(pending_.front())) return;
+      // Every table but the last gets a copy; the last takes the item itself.
+      Table& table = *tables_[pending_table_];
+      const bool inserted = pending_table_ + 1 == tables_.size() ? table.try_move_in(pending_.front())
+                                                                 : table.try_insert(pending_.front());
+      if (!inserted) return;
       ++pending_table_;
     }
     pending_.pop_front();

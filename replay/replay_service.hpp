@@ -50,7 +50,7 @@ class ReplayService {
  private:
   struct Stream;  // n-step state of one (actor, env)
   void take_experience();
-  void accept(const msg::Experience& chunk);
+  void accept(msg::Experience& chunk);  // may move the chunk out
   void insert_pending();
   void serve_requests();
   void reply_transitions(const msg::SampleRequest& request, Table& table, std::vector<SampledItem>& items);

@@ -81,7 +81,9 @@ void Table::sample_locked(std::size_t count, std::vector<SampledItem>& out) {
   }
 }
 
-bool Table::try_insert(Transition item, double priority, Key* key) {
+bool Table::try_insert(Transition item, double priority, Key* key) { return try_move_in(item, priority, key); }
+
+bool Table::try_move_in(Transition& item, double priority, Key* key) {
   bool done;
   {
     std::lock_guard lock(mutex_);

@@ -48,6 +48,9 @@ class Table {
   // rule for new items), evicting the oldest item when full. Returns false, inserting nothing,
   // when the rate limiter does not allow an insert now.
   bool try_insert(Transition item, double priority = -1.0, Key* key = nullptr);
+  // The same, moving `item` into the table only when it inserts: a refused item is left as it
+  // was, so a caller that must retry later needs no copy.
+  bool try_move_in(Transition& item, double priority = -1.0, Key* key = nullptr);
   // Appends `count` samples to `out` and returns true, or appends nothing and returns false
   // when the rate limiter does not allow `count` samples now, or (with max_times_sampled)
   // the items have fewer samples left than that: a batch is all or nothing.

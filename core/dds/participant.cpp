@@ -18,8 +18,8 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <map>
 #include <mutex>
-#include <thread>
 
+#include "core/dds/time.hpp"
 #include "idl/ddsrlPubSubTypes.h"
 
 namespace ddsrl::core::dds {
@@ -218,21 +218,12 @@ int Writer<T>::matched() const {
 
 template <class T>
 bool Writer<T>::wait_for_matched(int count, Clock::time_point deadline) const {
-  while (matched() < count) {
-    if (Clock::now() >= deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return true;
+  return detail::poll_until([&] { return matched() >= count; }, deadline);
 }
 
 template <class T>
 bool Writer<T>::wait_for_acknowledgments(Clock::time_point deadline) const {
-  const auto left = std::chrono::duration<double>(deadline - Clock::now()).count();
-  if (left <= 0) return false;
-  const auto sec = static_cast<std::int32_t>(left);
-  const auto nanosec = static_cast<std::uint32_t>((left - sec) * 1e9);
-  return impl_->writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(sec, nanosec)) ==
-         ReturnCode_t::RETCODE_OK;
+  return impl_->writer->wait_for_acknowledgments(detail::until(deadline)) == ReturnCode_t::RETCODE_OK;
 }
 
 template <class T>
@@ -301,11 +292,7 @@ int Reader<T>::matched() const {
 
 template <class T>
 bool Reader<T>::wait_for_matched(int count, Clock::time_point deadline) const {
-  while (matched() < count) {
-    if (Clock::now() >= deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return true;
+  return detail::poll_until([&] { return matched() >= count; }, deadline);
 }
 
 template <class T>

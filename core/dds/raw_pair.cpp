@@ -12,9 +12,9 @@
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-#include <thread>
 
 #include "core/dds/participant.hpp"
+#include "core/dds/time.hpp"
 #include "idl/ddsrlPubSubTypes.h"
 
 namespace ddsrl::core::dds {
@@ -62,12 +62,13 @@ RawExperienceWriter::RawExperienceWriter(const std::string& qos_file, int domain
 RawExperienceWriter::~RawExperienceWriter() = default;
 
 bool RawExperienceWriter::wait_for_reader(std::chrono::steady_clock::time_point deadline) {
-  fdds::PublicationMatchedStatus s;
-  while (impl_->writer->get_publication_matched_status(s), s.current_count == 0) {
-    if (std::chrono::steady_clock::now() >= deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return true;
+  return detail::poll_until(
+      [&] {
+        fdds::PublicationMatchedStatus s;
+        impl_->writer->get_publication_matched_status(s);
+        return s.current_count > 0;
+      },
+      deadline);
 }
 
 bool RawExperienceWriter::write(const msg::Experience& chunk, std::chrono::steady_clock::time_point deadline) {
@@ -78,11 +79,7 @@ bool RawExperienceWriter::write(const msg::Experience& chunk, std::chrono::stead
 }
 
 bool RawExperienceWriter::wait_for_acknowledgments(std::chrono::steady_clock::time_point deadline) {
-  const double left = std::chrono::duration<double>(deadline - std::chrono::steady_clock::now()).count();
-  if (left <= 0) return false;
-  const auto sec = static_cast<std::int32_t>(left);
-  return impl_->writer->wait_for_acknowledgments(
-             eprosima::fastrtps::Duration_t(sec, static_cast<std::uint32_t>((left - sec) * 1e9))) == ReturnCode_t::RETCODE_OK;
+  return impl_->writer->wait_for_acknowledgments(detail::until(deadline)) == ReturnCode_t::RETCODE_OK;
 }
 
 struct RawExperienceReader::Impl : Common {
@@ -101,9 +98,7 @@ RawExperienceReader::RawExperienceReader(const std::string& qos_file, int domain
 RawExperienceReader::~RawExperienceReader() = default;
 
 bool RawExperienceReader::wait(std::chrono::milliseconds timeout) {
-  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count();
-  return impl_->reader->wait_for_unread_message(
-      eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(ns / 1000000000), static_cast<std::uint32_t>(ns % 1000000000)));
+  return impl_->reader->wait_for_unread_message(detail::until(std::chrono::steady_clock::now() + timeout));
 }
 
 bool RawExperienceReader::take(msg::Experience& out) {
