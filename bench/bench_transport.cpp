@@ -12,20 +12,23 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "bench/transport_chunks.hpp"
+#include "core/chunk_validator.hpp"
+#include "core/config.hpp"
+#include "core/data_files.hpp"
 #include "core/dds/participant.hpp"
 #include "core/dds/raw_pair.hpp"
 #include "core/dds/wire.hpp"
-#include "core/policy.hpp"
+#include "core/model.hpp"
 #include "core/signals.hpp"
 #include "experiment/roles.hpp"
+#include "experiment/run_config.hpp"
 #include "launcher/child_process.hpp"
 #include "launcher/shm_cleanup.hpp"
-#include "core/chunk_validator.hpp"
-#include "replay/experience_ingest.hpp"
-#include "replay/table.hpp"
 
 namespace ddsrl::bench {
 namespace {
@@ -34,12 +37,7 @@ using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-// A CartPole transition on the wire: obs and next_obs (4 floats each), action, reward, env
-// index, two flags.
-constexpr int kObs = 4;
-constexpr std::size_t kTransitionBytes = (2 * kObs + 2) * 4 + 4 + 2;
 constexpr std::uint64_t kLastParameters = ~0ULL;
-
 
 std::uint64_t now_ns() {
   return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count());
@@ -51,32 +49,22 @@ double percentile(std::vector<double> v, double q) {
   return v[static_cast<std::size_t>(std::min<double>(v.size() - 1, q * (v.size() - 1) + 0.5))];
 }
 
-msg::Experience synthetic_chunk(const std::string& run, std::uint32_t index, int payload) {
-  const int steps = std::max(1, static_cast<int>(payload / kTransitionBytes));
-  const std::uint32_t envs = 16;
-  msg::Experience c;
-  c.run(run);
-  c.role("actor");
-  c.index(index);
-  c.incarnation(1);
-  c.obs_dim(kObs);
-  c.action_dim(1);
-  c.envs(envs);
-  for (int s = 0; s < steps; ++s) {
-    c.env_index().push_back(static_cast<std::uint32_t>(s) % envs);
-    for (int j = 0; j < kObs; ++j) {
-      c.obs().push_back(0.01f * static_cast<float>((s + j) % 50));
-      c.next_obs().push_back(0.01f * static_cast<float>((s + j + 1) % 50));
-    }
-    c.action().push_back(static_cast<float>(s % 2));
-    c.reward().push_back(1.0f);
-    c.terminated().push_back(s % 200 == 199);
-    c.truncated().push_back(false);
-  }
-  return c;
+// Bytes of a chunk's arrays (what the transitions weigh; headers left out).
+double array_bytes(const msg::Experience& c) {
+  return 4.0 * static_cast<double>(c.obs().size() + c.next_obs().size() + c.action().size() + c.reward().size() +
+                                   c.env_index().size()) +
+         static_cast<double>(c.terminated().size() + c.truncated().size());
 }
 
-// ---- children ----
+experiment::RunConfig load(const TransportArgs& a) {
+  experiment::RunConfig c = experiment::read_config(a.config, {});
+  if (c.algorithm->experience() != core::ExperienceKind::kTransitions) {
+    throw core::ConfigError(a.config + ": bench transport takes an off-policy config (its algorithm '" + c.algorithm_name +
+                            "' learns from rollouts)");
+  }
+  if (a.chunk_steps > 0) c.fleet.chunk_steps = a.chunk_steps;
+  return c;
+}
 
 // A participant of the benchmark; with a keystore, as `identity` (the role whose traffic it
 // stands for), so that it is held to that role's permissions.
@@ -88,13 +76,26 @@ core::dds::ParticipantOptions participant_options(const TransportArgs& a, const 
   return o;
 }
 
+// ---- children ----
+
+// Publishes chunks for `seconds`, then waits for their acknowledgment; writes what it sent and
+// when it began and ended (steady clock, shared by the processes of the host).
 int run_writer(const TransportArgs& a) {
-  msg::Experience chunk = synthetic_chunk(a.run, static_cast<std::uint32_t>(a.index), a.payload);
-  std::uint64_t sent = 0, failed = 0;
+  const experiment::RunConfig c = load(a);
+  ChunkSource source(c, c.fleet.actor_envs(c.envs), c.fleet.chunk_steps, a.run, static_cast<std::uint32_t>(a.index));
+  // Stepped as an actor steps its envs between writes (random actions: no inference), so the
+  // replay's n-step streams see unbroken episodes.
+  msg::Experience chunk;
+  std::uint64_t sent = 0, failed = 0, first = 0, done = 0;
   auto publish_for = [&](auto& writer) {
     if (!writer.wait_for_reader(Clock::now() + std::chrono::seconds(30))) throw std::runtime_error("no reader matched");
+    // Every writer starts at the same moment (given on the shared clock), so that the rate is
+    // that of W writers at once, not of whoever matched first.
+    while (now_ns() < a.start_ns && !core::stop_requested()) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    first = now_ns();
     const auto end = Clock::now() + std::chrono::milliseconds(static_cast<long>(a.seconds * 1000));
     while (Clock::now() < end && !core::stop_requested()) {
+      source.next(chunk);
       chunk.chunk_number(sent + failed);
       chunk.policy_version(now_ns());  // the benchmark's send time
       if (writer.write(chunk, Clock::now() + std::chrono::seconds(5))) {
@@ -103,7 +104,8 @@ int run_writer(const TransportArgs& a) {
         ++failed;
       }
     }
-    writer.wait_for_acknowledgments(Clock::now() + std::chrono::seconds(10));
+    writer.wait_for_acknowledgments(Clock::now() + std::chrono::seconds(20));
+    done = now_ns();
   };
   if (a.mode == "raw") {
     core::dds::RawExperienceWriter w(a.qos, a.domain, a.run);
@@ -119,7 +121,7 @@ int run_writer(const TransportArgs& a) {
     } adapter{*w};
     publish_for(adapter);
   }
-  std::ofstream(a.out) << json{{"sent", sent}, {"failed", failed}}.dump();
+  std::ofstream(a.out) << json{{"sent", sent}, {"failed", failed}, {"first_ns", first}, {"done_ns", done}}.dump();
   return 0;
 }
 
@@ -148,30 +150,34 @@ int run_param_reader(const TransportArgs& a) {
 
 // ---- the benchmark ----
 
-
 struct Result {
   std::string mode;
-  std::uint64_t sent = 0, received = 0, transitions = 0, rejected = 0;
+  std::uint64_t sent = 0, received = 0, transitions = 0, rejected = 0, sampled = 0;
+  int late_writers = 0;  // matched more than 100 ms after the common start
   double seconds = 0, bytes = 0;
   std::vector<double> latency_ms;
+  double latency_p50 = NAN, latency_p99 = NAN;  // when the latencies are not all here
   double samples_per_second() const { return seconds > 0 ? received / seconds : NAN; }
   json to_json() const {
     const double s = seconds > 0 ? seconds : NAN;
-    return {{"mode", mode},
-            {"samples", received},
-            {"samples_per_second", samples_per_second()},
-            {"transitions_per_second", transitions / s},
-            {"mb_per_second", bytes / s / 1e6},
-            {"loss", sent > 0 ? 1.0 - static_cast<double>(received) / static_cast<double>(sent) : 0.0},
-            {"rejected", rejected},
-            {"latency_p50_ms", percentile(latency_ms, 0.5)},
-            {"latency_p99_ms", percentile(latency_ms, 0.99)}};
+    json j = {{"mode", mode},
+              {"samples", received},
+              {"samples_per_second", samples_per_second()},
+              {"transitions_per_second", transitions / s},
+              {"mb_per_second", bytes / s / 1e6},
+              {"loss", sent > 0 ? 1.0 - static_cast<double>(received) / static_cast<double>(sent) : 0.0},
+              {"rejected", rejected},
+              {"late_writers", late_writers},
+              {"latency_p50_ms", latency_ms.empty() ? latency_p50 : percentile(latency_ms, 0.5)},
+              {"latency_p99_ms", latency_ms.empty() ? latency_p99 : percentile(latency_ms, 0.99)}};
+    if (mode == "replay") j["sampled_transitions_per_second"] = sampled / s;
+    return j;
   }
 };
 
 class Bench {
  public:
-  explicit Bench(const TransportArgs& a) : a_(a) {
+  Bench(const TransportArgs& a, experiment::RunConfig c) : a_(a), c_(std::move(c)) {
     run_ = "bench-transport-" + std::to_string(getpid());
     domain_ = a.domain >= 0 ? a.domain : 1 + static_cast<int>(getpid() % 199);
     a_.domain = domain_;
@@ -190,13 +196,61 @@ class Bench {
   std::vector<std::string> child_args(const std::string& child, const std::string& mode, const std::string& partition,
                                       int index, const std::string& out) const {
     std::vector<std::string> args{exe_, "bench", "transport", "--child", child, "--mode", mode, "--index", std::to_string(index),
-                                  "--run", partition, "--domain", std::to_string(domain_), "--qos", a_.qos, "--payload",
-                                  std::to_string(a_.payload), "--seconds", std::to_string(a_.seconds), "--out", out};
+                                  "--run", partition, "--domain", std::to_string(domain_), "--qos", a_.qos, "--config",
+                                  a_.config, "--chunk-steps", std::to_string(c_.fleet.chunk_steps), "--seconds",
+                                  std::to_string(a_.seconds), "--out", out, "--start-ns", std::to_string(start_ns_)};
     if (!a_.security.empty()) args.insert(args.end(), {"--security", a_.security});
     return args;
   }
 
-  Result experience(const std::string& mode) {
+  // The replay's expectation of this config's chunks in `partition`.
+  core::ChunkExpectation expectation(const std::string& partition) const {
+    experiment::FleetArgs f;
+    f.run = partition;
+    return experiment::replay_options(c_, f).expect;
+  }
+
+  std::vector<std::unique_ptr<launcher::ChildProcess>> start_writers(const std::string& mode, const std::string& partition) {
+    // Time to start and match (a few hundred ms on 2 cores; a late writer is reported).
+    start_ns_ = now_ns() + 2'000'000'000ULL;
+    std::vector<std::unique_ptr<launcher::ChildProcess>> writers;
+    for (int i = 0; i < a_.writers; ++i) {
+      writers.push_back(std::make_unique<launcher::ChildProcess>(
+          child_args("writer", mode == "raw" ? "raw" : "layer", partition, i, file(mode, i, ".json")), file(mode, i, ".log")));
+    }
+    return writers;
+  }
+
+  // What the writers of `mode` sent; their publishing began at `first` and ended at `done`
+  // (steady clock, ns). Throws naming a writer's log when it reported nothing.
+  void collect_writers(const std::string& mode, Result& r, std::uint64_t& first, std::uint64_t& done) const {
+    first = ~0ULL;
+    done = 0;
+    for (int i = 0; i < a_.writers; ++i) {
+      std::ifstream in(file(mode, i, ".json"));
+      if (!in) throw std::runtime_error("bench writer " + std::to_string(i) + " (" + mode + ") failed; its log: " + file(mode, i, ".log"));
+      const json j = json::parse(in);
+      r.sent += j.value("sent", 0ULL);
+      if (j.value("first_ns", std::uint64_t{0}) > start_ns_ + 100'000'000ULL) ++r.late_writers;
+      first = std::min(first, j.value("first_ns", std::uint64_t{0}));
+      done = std::max(done, j.value("done_ns", std::uint64_t{0}));
+    }
+  }
+
+  static bool all_exited(std::vector<std::unique_ptr<launcher::ChildProcess>>& children) {
+    bool gone = true;
+    for (auto& w : children) gone = w->poll() && gone;
+    return gone;
+  }
+  static void kill_all(std::vector<std::unique_ptr<launcher::ChildProcess>>& children) {
+    for (auto& w : children) {
+      w->signal(SIGKILL);
+      while (!w->poll()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  }
+
+  // raw and layer: this process is the reader.
+  Result in_process(const std::string& mode) {
     const std::string partition = run_ + "-" + mode;
     Result r;
     r.mode = mode;
@@ -210,56 +264,38 @@ class Bench {
       participant = std::make_unique<core::dds::Participant>(participant_options(a_, partition, "bench-reader", "replay"));
       reader = participant->reader<msg::Experience>(core::dds::profile::kExperienceReader, &signal);
     }
-    // The replay's ingest: an unlimited uniform table (no learner samples here).
-    replay::TableOptions table_options;
-    table_options.capacity = 1 << 20;
-    table_options.rate_limiter.samples_per_insert = 0;
-    replay::Table table(table_options);
-    replay::ExperienceIngest ingest(1, 0.99f);
-    core::ChunkExpectation expect{partition, kObs, 1, 2, false};
-    std::vector<core::Transition> ready;
-
-    std::vector<std::unique_ptr<launcher::ChildProcess>> writers;
-    for (int i = 0; i < a_.writers; ++i) {
-      const std::string out = tmp_ + "/" + mode + "-" + std::to_string(i) + ".json";
-      writers.push_back(std::make_unique<launcher::ChildProcess>(child_args("writer", mode == "raw" ? "raw" : "layer", partition, i, out),
-                                                       tmp_ + "/" + mode + "-" + std::to_string(i) + ".log"));
-    }
+    const core::ChunkExpectation expect = expectation(partition);
+    auto writers = start_writers(mode, partition);
     msg::Experience chunk;
     Clock::time_point first{}, last{};
     std::uint64_t seen = 0;
-    auto all_exited = [&] {
-      bool gone = true;
-      for (auto& w : writers) gone = w->poll() && gone;
-      return gone;
-    };
     const auto hard_deadline = Clock::now() + std::chrono::milliseconds(static_cast<long>((a_.seconds + 60) * 1000));
     Clock::time_point exited_at{};
+    const auto count = [&](const msg::Experience& c) {
+      last = Clock::now();
+      if (r.received == 0) first = last;
+      ++r.received;
+      r.latency_ms.push_back(static_cast<double>(now_ns() - c.policy_version()) / 1e6);
+      r.bytes += array_bytes(c);
+      if (mode != "raw" && !core::validate_chunk(core::dds::wire::view_of(c), expect).empty()) {
+        ++r.rejected;
+        return;
+      }
+      r.transitions += c.reward().size();
+    };
     while (Clock::now() < hard_deadline) {
       bool got = false;
-      while (raw ? raw->take(chunk) : reader->take(chunk)) {
-        got = true;
-        last = Clock::now();
-        if (r.received == 0) first = last;
-        ++r.received;
-        r.latency_ms.push_back(static_cast<double>(now_ns() - chunk.policy_version()) / 1e6);
-        const std::size_t n = chunk.reward().size();
-        r.bytes += static_cast<double>(n * kTransitionBytes);
-        if (mode != "raw") {
-          if (!core::validate_chunk(core::dds::wire::view_of(chunk), expect).empty()) {
-            ++r.rejected;
-            continue;
-          }
+      if (raw) {
+        while (raw->take(chunk)) {
+          got = true;
+          count(chunk);
         }
-        r.transitions += n;
-        if (mode == "replay") {
-          ready.clear();
-          ingest.add(core::dds::wire::view_of(chunk), ready);
-          for (core::Transition& t : ready) table.try_move_in(t);
-        }
+      } else {
+        // As the replay takes them: many at once.
+        while (reader->take_each(16, [&](msg::Experience& c, std::chrono::system_clock::time_point) { count(c); }) > 0) got = true;
       }
       if (!got) {
-        if (all_exited()) {
+        if (all_exited(writers)) {
           if (exited_at == Clock::time_point{}) exited_at = Clock::now();
           // Every writer waited for its acknowledgments before exiting: what is not here
           // within a moment more is lost.
@@ -272,18 +308,135 @@ class Bench {
         }
       }
     }
-    for (auto& w : writers) {
-      w->signal(SIGKILL);
-      while (!w->poll()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-    for (int i = 0; i < a_.writers; ++i) {
-      std::ifstream in(tmp_ + "/" + mode + "-" + std::to_string(i) + ".json");
-      if (!in) throw std::runtime_error("bench writer " + std::to_string(i) + " (" + mode + ") failed; its log: " +
-                                        tmp_ + "/" + mode + "-" + std::to_string(i) + ".log");
-      r.sent += json::parse(in).value("sent", 0ULL);
-    }
+    kill_all(writers);
+    std::uint64_t first_ns = 0, done_ns = 0;
+    collect_writers(mode, r, first_ns, done_ns);
     r.seconds = std::chrono::duration<double>(last - first).count();
     return r;
+  }
+
+  // replay and intake: a `ddsrl replay` process is the reader; this process reads its Status
+  // and, for "replay", plays its learner.
+  Result replay_process(const std::string& mode) {
+    const std::string partition = run_ + "-" + mode;
+    Result r;
+    r.mode = mode;
+    std::vector<std::string> argv{exe_, "replay", a_.config, "--qos", a_.qos, "--run", partition, "--domain",
+                                  std::to_string(domain_), "--index", "0", "--incarnation", "1", "--log-level", "warn",
+                                  "--set", "fleet.chunk_steps=" + std::to_string(c_.fleet.chunk_steps)};
+    if (mode == "intake") argv.insert(argv.end(), {"--set", c_.algorithm_name + ".samples_per_insert=1e-6"});
+    if (!a_.security.empty()) argv.insert(argv.end(), {"--security", a_.security});
+    std::vector<std::unique_ptr<launcher::ChildProcess>> service;
+    service.push_back(std::make_unique<launcher::ChildProcess>(argv, file(mode + "-replay", 0, ".log")));
+
+    // Status as the launcher reads it; requests as the learner makes them (with a keystore,
+    // each under the identity whose permissions allow it).
+    core::dds::Participant watcher(participant_options(a_, partition, "bench-watcher", "launcher"));
+    core::dds::Signal signal;
+    auto status = watcher.reader<msg::Status>(core::dds::profile::kStatusReader, &signal);
+    core::dds::Participant learner(participant_options(a_, partition, "bench-learner", "learner"));
+    auto requests = learner.writer<msg::SampleRequest>(core::dds::profile::kRequestWriter);
+    auto replies = learner.reader<msg::SampleReply>(core::dds::profile::kReplyReader, &signal);
+    core::Metrics counters;
+    bool ready = false;
+    const auto take_status = [&] {
+      msg::Status s;
+      while (status->take(s)) {
+        if (s.role() != "replay" || s.run() != partition) continue;
+        ready = ready || s.state() == "ready";
+        counters = core::dds::wire::counters_of(s);
+      }
+    };
+    const auto counter = [&](const std::string& name) {
+      for (const auto& m : counters) {
+        if (m.name == name) return m.value;
+      }
+      return 0.0;
+    };
+    std::uint64_t seen = 0;
+    const auto start_deadline = Clock::now() + std::chrono::seconds(30);
+    while (!(ready && requests->matched() > 0 && replies->matched() > 0) && Clock::now() < start_deadline) {
+      if (all_exited(service)) throw std::runtime_error("the replay process exited at start; its log: " + file(mode + "-replay", 0, ".log"));
+      take_status();
+      signal.wait_until(seen, Clock::now() + std::chrono::milliseconds(20));
+    }
+    if (!ready) throw std::runtime_error("the replay process was not ready within 30 s; its log: " + file(mode + "-replay", 0, ".log"));
+
+    const experiment::RunConfig& c = c_;
+    const core::ReplaySpec spec = c.algorithm->replay();
+    const std::string table = experiment::replay_options(c, experiment::FleetArgs{}).tables.at(0).name;
+    std::uint64_t next_request = 0, answered = 0;
+    const auto ask = [&] {
+      msg::SampleRequest q;
+      q.run(partition);
+      q.role("learner");
+      q.index(0);
+      q.incarnation(1);
+      q.request_id(next_request++);
+      q.table(table);
+      q.batch_size(static_cast<std::uint32_t>(spec.batch_size));
+      requests->write(q, Clock::now() + std::chrono::seconds(1));
+    };
+    if (mode == "replay") {
+      for (int i = 0; i < c.fleet.inflight; ++i) ask();
+    }
+    auto writers = start_writers(mode, partition);
+    msg::SampleReply reply;
+    const auto serve = [&] {
+      while (replies->take(reply)) {
+        ++answered;
+        r.sampled += reply.reward().size();
+        ask();
+      }
+    };
+    const auto hard_deadline = Clock::now() + std::chrono::milliseconds(static_cast<long>((a_.seconds + 60) * 1000));
+    while (!all_exited(writers) && Clock::now() < hard_deadline) {
+      if (mode == "replay") serve();
+      take_status();
+      signal.wait_until(seen, Clock::now() + std::chrono::milliseconds(20));
+    }
+    kill_all(writers);
+    std::uint64_t first_ns = 0, done_ns = 0;
+    collect_writers(mode, r, first_ns, done_ns);
+    // Every chunk was acknowledged, so it is in the replay's reader: wait until its Status has
+    // counted them all (or stopped counting: the rest is lost).
+    double last_count = -1;
+    auto changed = Clock::now();
+    while (Clock::now() < hard_deadline && Clock::now() - changed < std::chrono::seconds(2)) {
+      take_status();
+      if (counter("chunks") + counter("rejected") >= static_cast<double>(r.sent)) break;
+      if (counter("chunks") != last_count) {
+        last_count = counter("chunks");
+        changed = Clock::now();
+      }
+      signal.wait_until(seen, Clock::now() + std::chrono::milliseconds(20));
+    }
+    service.front()->signal(SIGTERM);
+    const auto stop_deadline = Clock::now() + std::chrono::seconds(10);
+    while (!service.front()->poll() && Clock::now() < stop_deadline) {
+      take_status();  // its last Status, sent as it stops, has its final counters
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    take_status();
+    kill_all(service);
+    r.received = static_cast<std::uint64_t>(counter("chunks"));
+    r.transitions = static_cast<std::uint64_t>(counter("steps"));
+    r.rejected = static_cast<std::uint64_t>(counter("rejected"));
+    r.bytes = static_cast<double>(r.transitions) * bytes_per_step();
+    r.latency_p50 = counter("intake_latency_p50_ms");
+    r.latency_p99 = counter("intake_latency_p99_ms");
+    r.seconds = static_cast<double>(done_ns - first_ns) / 1e9;
+    return r;
+  }
+
+  double bytes_per_step() const {
+    const experiment::FleetArgs f;
+    const core::ChunkExpectation e = experiment::replay_options(c_, f).expect;
+    return 4.0 * (2 * e.obs_dim + e.action_dim + 2) + 2;
+  }
+
+  Result experience(const std::string& mode) {
+    return mode == "raw" || mode == "layer" ? in_process(mode) : replay_process(mode);
   }
 
   json parameters() {
@@ -292,20 +445,16 @@ class Bench {
     auto writer = p.writer<msg::Parameters>(core::dds::profile::kParametersWriter);
     std::vector<std::unique_ptr<launcher::ChildProcess>> readers;
     for (int i = 0; i < a_.param_readers; ++i) {
-      const std::string out = tmp_ + "/param-" + std::to_string(i) + ".json";
-      readers.push_back(std::make_unique<launcher::ChildProcess>(child_args("param-reader", "layer", partition, i, out),
-                                                       tmp_ + "/param-" + std::to_string(i) + ".log"));
+      readers.push_back(std::make_unique<launcher::ChildProcess>(child_args("param-reader", "layer", partition, i, file("param", i, ".json")),
+                                                                 file("param", i, ".log")));
     }
     if (!writer->wait_for_matched(a_.param_readers, Clock::now() + std::chrono::seconds(30))) {
       throw std::runtime_error("parameter readers did not match within 30 s");
     }
-    core::PolicySpec spec;
-    spec.obs_dim = kObs;
-    spec.action_dim = 2;
-    spec.hidden = {64, 64};
-    core::ActorCritic policy(spec, 1);
+    // The config's model, as its learner broadcasts it.
+    const std::unique_ptr<core::Model> model = experiment::make_model(c_, experiment::problem(c_), 1);
     msg::Parameters m;
-    core::dds::wire::pack(policy, m);
+    core::dds::wire::pack(*model, m);
     const auto period = std::chrono::nanoseconds(static_cast<long>(1e9 / a_.param_hz));
     const auto end = Clock::now() + std::chrono::milliseconds(static_cast<long>(a_.seconds * 1000));
     std::uint64_t version = 1;
@@ -326,8 +475,8 @@ class Bench {
       }
       readers[static_cast<std::size_t>(i)]->signal(SIGKILL);
       while (!readers[static_cast<std::size_t>(i)]->poll()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-      std::ifstream in(tmp_ + "/param-" + std::to_string(i) + ".json");
-      if (!in) throw std::runtime_error("parameter reader " + std::to_string(i) + " failed");
+      std::ifstream in(file("param", i, ".json"));
+      if (!in) throw std::runtime_error("parameter reader " + std::to_string(i) + " failed; its log: " + file("param", i, ".log"));
       const auto v = json::parse(in).at("latency_ms").get<std::vector<double>>();
       all.insert(all.end(), v.begin(), v.end());
     }
@@ -341,9 +490,15 @@ class Bench {
   }
 
  private:
+  std::string file(const std::string& what, int i, const char* ext) const {
+    return tmp_ + "/" + what + "-" + std::to_string(i) + ext;
+  }
+
   TransportArgs a_;
+  experiment::RunConfig c_;
   std::string run_, tmp_, exe_;
   int domain_ = 0;
+  std::uint64_t start_ns_ = 0;  // when the writers of the current mode begin
 };
 
 }  // namespace
@@ -351,44 +506,55 @@ class Bench {
 int run_bench_transport(TransportArgs a) {
   if (a.qos.empty()) a.qos = experiment::default_qos_file();
   a.qos = fs::absolute(a.qos).string();
+  if (a.config.empty()) a.config = core::resolve_config("cartpole_dqn");
+  a.config = fs::absolute(a.config).string();
   if (!a.security.empty()) a.security = fs::absolute(a.security).lexically_normal().string();
   core::install_stop_handlers();
   if (a.child == "writer") return run_writer(a);
   if (a.child == "param-reader") return run_param_reader(a);
   core::dds::load_qos_file(a.qos);
-  Bench bench(a);
+  experiment::RunConfig c = load(a);
+  const int steps_per_chunk = c.fleet.chunk_steps * c.fleet.actor_envs(c.envs);
+  Bench bench(a, c);
   std::vector<Result> results;
-  // The raw pair's topic is in no role's permissions: with security it is not measured.
-  const bool raw = a.security.empty();
-  for (const char* mode : {"raw", "layer", "replay"}) {
-    if (raw || std::string(mode) != "raw") results.push_back(bench.experience(mode));
+  for (const std::string& mode : a.modes) {
+    // The raw pair's topic is in no role's permissions: with security it is not measured.
+    if (mode == "raw" && !a.security.empty()) continue;
+    results.push_back(bench.experience(mode));
   }
   const json params = bench.parameters();
-  json out = {{"qos", a.qos}, {"security", a.security}, {"writers", a.writers}, {"payload_bytes", a.payload},
-              {"transitions_per_chunk", std::max(1, static_cast<int>(a.payload / kTransitionBytes))},
+  json out = {{"qos", a.qos}, {"security", a.security}, {"config", a.config}, {"env", c.env_id},
+              {"writers", a.writers}, {"chunk_steps", c.fleet.chunk_steps}, {"transitions_per_chunk", steps_per_chunk},
               {"seconds", a.seconds}};
-  for (const Result& r : results) out[r.mode] = r.to_json();
-  out["layer_over_raw"] = raw ? results[1].samples_per_second() / results[0].samples_per_second() : NAN;
+  std::map<std::string, double> rate;
+  for (const Result& r : results) {
+    out[r.mode] = r.to_json();
+    rate[r.mode] = r.samples_per_second();
+  }
+  if (rate.count("raw") && rate.count("layer")) out["layer_over_raw"] = rate["layer"] / rate["raw"];
   out["parameters"] = params;
   if (a.json) {
     std::cout << out.dump() << std::endl;
-  } else {
-    std::printf("%s: %d writers, %d-byte chunks (%d transitions)\n", a.qos.c_str(), a.writers, a.payload,
-                out["transitions_per_chunk"].get<int>());
-    std::printf("%-7s %12s %14s %9s %8s %9s %9s\n", "mode", "samples/s", "transitions/s", "MB/s", "loss", "p50 ms",
-                "p99 ms");
-    for (const Result& r : results) {
-      const json j = r.to_json();
-      std::printf("%-7s %12.0f %14.0f %9.1f %8.4f %9.2f %9.2f\n", r.mode.c_str(), j["samples_per_second"].get<double>(),
-                  j["transitions_per_second"].get<double>(), j["mb_per_second"].get<double>(), j["loss"].get<double>(),
-                  j["latency_p50_ms"].get<double>(), j["latency_p99_ms"].get<double>());
-    }
-    if (raw) std::printf("layer / raw throughput: %.2f\n", out["layer_over_raw"].get<double>());
-    std::printf("parameters (%zu bytes) to %d readers at %.0f Hz: p50 %.2f ms, p99 %.2f ms, %zu of %zu received\n",
-                params["bytes"].get<std::size_t>(), a.param_readers, a.param_hz, params["latency_p50_ms"].get<double>(),
-                params["latency_p99_ms"].get<double>(), params["received"].get<std::size_t>(),
-                params["expected"].get<std::size_t>());
+    return 0;
   }
+  std::printf("%s, %s: %d writers, chunks of %d transitions (%s)\n", fs::path(a.config).filename().c_str(), c.env_id.c_str(),
+              a.writers, steps_per_chunk, fs::path(a.qos).filename().c_str());
+  std::printf("%-7s %10s %14s %8s %8s %9s %9s %16s\n", "mode", "chunks/s", "transitions/s", "MB/s", "loss", "p50 ms",
+              "p99 ms", "sampled trans/s");
+  for (const Result& r : results) {
+    const json j = r.to_json();
+    std::printf("%-7s %10.0f %14.0f %8.1f %8.4f %9.2f %9.2f %16s\n", r.mode.c_str(), j["samples_per_second"].get<double>(),
+                j["transitions_per_second"].get<double>(), j["mb_per_second"].get<double>(), j["loss"].get<double>(),
+                j["latency_p50_ms"].get<double>(), j["latency_p99_ms"].get<double>(),
+                j.contains("sampled_transitions_per_second")
+                    ? std::to_string(static_cast<long>(j["sampled_transitions_per_second"].get<double>())).c_str()
+                    : "");
+  }
+  if (out.contains("layer_over_raw")) std::printf("layer / raw throughput: %.2f\n", out["layer_over_raw"].get<double>());
+  std::printf("parameters (%zu bytes) to %d readers at %.0f Hz: p50 %.2f ms, p99 %.2f ms, %zu of %zu received\n",
+              params["bytes"].get<std::size_t>(), a.param_readers, a.param_hz, params["latency_p50_ms"].get<double>(),
+              params["latency_p99_ms"].get<double>(), params["received"].get<std::size_t>(),
+              params["expected"].get<std::size_t>());
   return 0;
 }
 

@@ -36,9 +36,14 @@ void add_bench_commands(CLI::App& app, int& exit_code) {
   t->add_option("--security", a->security, "DDS Security keystore (ddsrl security init); skips the raw mode")
       ->check(CLI::ExistingDirectory);
   t->add_option("--writers", a->writers, "writer processes")->capture_default_str()->check(CLI::Range(1, 64));
-  t->add_option("--payload", a->payload, "bytes of transitions per chunk")
+  t->add_option("--config", a->config, "off-policy run config or preset whose actors' chunks and replay tables to use (default: cartpole_dqn)")
+      ->transform(config_file());
+  t->add_option("--chunk-steps", a->chunk_steps, "vector steps per chunk (default: the config's fleet.chunk_steps)")
+      ->check(CLI::Range(1, 1 << 16));
+  t->add_option("--modes", a->modes, "what to measure, in order: raw, layer, replay, intake")
       ->capture_default_str()
-      ->check(CLI::Range(64, 1 << 24));
+      ->delimiter(',')
+      ->check(CLI::IsMember({"raw", "layer", "replay", "intake"}));
   t->add_option("--seconds", a->seconds, "seconds each writer publishes")
       ->capture_default_str()
       ->check(finite_number() & CLI::Range(0.1, 600.0));
@@ -56,6 +61,7 @@ void add_bench_commands(CLI::App& app, int& exit_code) {
   t->add_option("--index", a->index)->group("");
   t->add_option("--run", a->run)->group("");
   t->add_option("--out", a->out)->group("");
+  t->add_option("--start-ns", a->start_ns)->group("");
   t->callback([a, &exit_code] { exit_code = bench::run_bench_transport(*a); });
 
   auto w = std::make_shared<bench::WireBenchArgs>();

@@ -59,7 +59,7 @@ void ExperienceIngest::load(core::io::Reader& in) {
   streams_ = std::move(streams);
 }
 
-void ExperienceIngest::add(const core::ChunkView& c, std::vector<Transition>& out) {
+void ExperienceIngest::add(const core::ChunkView& c, std::vector<Transition>& out, std::vector<Transition>* spare) {
   const core::ChunkHeader& h = c.header;
   auto [it, fresh] = last_chunk_.try_emplace(h.actor, h.incarnation, h.chunk_number);
   if (!fresh) {
@@ -78,7 +78,7 @@ void ExperienceIngest::add(const core::ChunkView& c, std::vector<Transition>& ou
     auto stream = streams_.find(key);
     if (stream == streams_.end()) stream = streams_.emplace(key, NStepBuilder(n_, gamma_)).first;
     stream->second.push(c.obs.subspan(s * obs, obs), c.action.subspan(s * act, act), c.reward[s],
-                        c.next_obs.subspan(s * obs, obs), c.terminated[s] != 0, c.truncated[s] != 0, out);
+                        c.next_obs.subspan(s * obs, obs), c.terminated[s] != 0, c.truncated[s] != 0, out, spare);
   }
 }
 

@@ -20,8 +20,9 @@ class ExperienceIngest {
   // Throws std::invalid_argument for n < 1 or gamma outside [0, 1].
   ExperienceIngest(int n_step, float gamma);
 
-  // Appends the transitions the chunk completes to `out`.
-  void add(const core::ChunkView& chunk, std::vector<Transition>& out);
+  // Appends the transitions the chunk completes to `out`; with `spare`, their arrays are
+  // reused from its transitions where it has some (NStepBuilder::push).
+  void add(const core::ChunkView& chunk, std::vector<Transition>& out, std::vector<Transition>* spare = nullptr);
 
   // Times a stream was broken by a restart or a gap.
   std::uint64_t stream_breaks() const { return breaks_; }

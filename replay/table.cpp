@@ -37,25 +37,41 @@ bool Table::insert_locked(Transition& item, double priority, Key* key) {
   if (!limiter_.can_insert()) return false;
   if (priority < 0) priority = max_priority_;
   if (!valid_priority(priority)) throw std::invalid_argument("table " + options_.name + ": priority must be in [0, 3.4e38]");
-  if (items_.size() >= options_.capacity) erase_locked(remover_.victim());
   const Key k = next_key_++;
+  if (items_.size() >= options_.capacity) {
+    // The evicted item's node and arrays are reused: the new item goes into the node, the
+    // evicted one's arrays back to the caller (no allocation on the insert path of a full table).
+    const Key victim = remover_.victim();
+    forget_locked(victim);
+    auto node = items_.extract(victim);
+    node.key() = k;
+    std::swap(node.mapped().item, item);
+    node.mapped().priority = priority;
+    node.mapped().times_sampled = 0;
+    items_.insert(std::move(node));
+  } else {
+    items_.emplace(k, Stored{std::move(item), priority, 0});
+  }
   max_priority_ = std::max(max_priority_, priority);
   sampler_->insert(k, priority);
   remover_.insert(k);
-  items_.emplace(k, Stored{std::move(item), priority, 0});
   samples_left_ += options_.max_times_sampled;
   limiter_.inserted();
   if (key != nullptr) *key = k;
   return true;
 }
 
-void Table::erase_locked(Key key) {
+void Table::forget_locked(Key key) {
   if (options_.max_times_sampled > 0) {
     const auto it = items_.find(key);
     if (it != items_.end()) samples_left_ -= options_.max_times_sampled - it->second.times_sampled;
   }
   sampler_->erase(key);
   remover_.erase(key);
+}
+
+void Table::erase_locked(Key key) {
+  forget_locked(key);
   items_.erase(key);
 }
 

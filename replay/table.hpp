@@ -54,7 +54,9 @@ class Table {
   // priority above kMaxPriority (replay/sampler.hpp) or NaN.
   bool try_insert(Transition item, double priority = -1.0, Key* key = nullptr);
   // The same, moving `item` into the table only when it inserts: a refused item is left as it
-  // was, so a caller that must retry later needs no copy.
+  // was, so a caller that must retry later needs no copy. An insert into a full table leaves
+  // in `item` the evicted item (its arrays, for the caller to reuse rather than allocate new
+  // ones); any other insert leaves `item` moved-from.
   bool try_move_in(Transition& item, double priority = -1.0, Key* key = nullptr);
   // Appends `count` samples to `out` and returns true, or appends nothing and returns false
   // when the rate limiter does not allow `count` samples now, or (with max_times_sampled)
@@ -99,6 +101,9 @@ class Table {
   bool can_sample_locked(std::size_t count) const;
   void sample_locked(std::size_t count, std::vector<SampledItem>& out);
   void erase_locked(Key key);
+  // What erase_locked() does but for the item itself (the sampler, the remover, the samples
+  // left): the caller takes the item's node out of items_.
+  void forget_locked(Key key);
 
   TableOptions options_;
   mutable std::mutex mutex_;

@@ -140,6 +140,8 @@ ddsrl_pytest(cli_errors cli/test_cli_errors.py "" 120 DOMAIN 231)
 ddsrl_pytest(cli_imitate cli/test_imitate.py "" 200)
 # `ddsrl bench wire`: message sizes against the IDL layout by hand.
 ddsrl_pytest(bench_wire cli/test_bench_wire.py "" 120)
+# `ddsrl bench transport`: every mode once, briefly, through a real replay process; its errors.
+ddsrl_pytest(bench_transport cli/test_bench_transport.py "" 300 DOMAIN 205)
 
 # Learning in one process: the fast rows of the learning-target table, on a fixed seed, each
 # well under a minute on 2 cores (the table of cases is in tests/cli/test_learning.py).

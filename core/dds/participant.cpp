@@ -9,6 +9,7 @@
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/publisher/qos/PublisherQos.hpp>
+#include <fastdds/dds/core/LoanableSequence.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
@@ -476,14 +477,53 @@ Reader<T>::~Reader() {
   impl_->subscriber->delete_datareader(impl_->reader);
 }
 
+namespace {
+std::chrono::system_clock::time_point sent_at(const fdds::SampleInfo& info) {
+  return std::chrono::system_clock::time_point(
+      std::chrono::duration_cast<std::chrono::system_clock::duration>(std::chrono::nanoseconds(info.source_timestamp.to_ns())));
+}
+}  // namespace
+
 template <class T>
 bool Reader<T>::take(T& out) {
+  std::chrono::system_clock::time_point ignored;
+  return take(out, ignored);
+}
+
+template <class T>
+bool Reader<T>::take(T& out, std::chrono::system_clock::time_point& sent) {
   fdds::SampleInfo info;
   // Skip disposals and unregistrations (no data) until a valid sample or none is left.
   while (impl_->reader->take_next_sample(&out, &info) == ReturnCode_t::RETCODE_OK) {
-    if (info.valid_data) return true;
+    if (!info.valid_data) continue;
+    sent = sent_at(info);
+    return true;
   }
   return false;
+}
+
+
+template <class T>
+std::size_t Reader<T>::take_each(std::size_t max, const std::function<void(T&, std::chrono::system_clock::time_point)>& each) {
+  if (max == 0) return 0;
+  fdds::LoanableSequence<T> data;
+  fdds::SampleInfoSeq infos;
+  if (impl_->reader->take(data, infos, static_cast<std::int32_t>(std::min<std::size_t>(max, 1 << 20))) !=
+      ReturnCode_t::RETCODE_OK) {
+    return 0;  // RETCODE_NO_DATA
+  }
+  struct Loan {
+    fdds::DataReader* reader;
+    fdds::LoanableSequence<T>& data;
+    fdds::SampleInfoSeq& infos;
+    ~Loan() { reader->return_loan(data, infos); }
+  } loan{impl_->reader, data, infos};
+  const std::size_t n = static_cast<std::size_t>(data.length());
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto k = static_cast<fdds::LoanableCollection::size_type>(i);
+    if (infos[k].valid_data) each(data[k], sent_at(infos[k]));
+  }
+  return n;
 }
 
 template <class T>

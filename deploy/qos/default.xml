@@ -68,7 +68,14 @@
     <!-- Experience (actor -> replay): lossless. max_samples is the writer's chunks in flight:
          more absorbs bursts, fewer bounds memory and how far an actor can run ahead of the
          replay's rate limiter (stale experience and a misleading step count). A full
-         history blocks write() for max_blocking_time, after which ddsrl retries. -->
+         history blocks write() for max_blocking_time, after which ddsrl retries.
+         Timing: a chunk leaves the writer's history only when the reader acknowledges it,
+         which the reader does in answer to a heartbeat. Fast DDS's defaults (heartbeats every
+         3 s, piggybacked on data as the history fills; answers delayed 5 ms on both sides)
+         leave small chunks waiting for acknowledgements: 4 writers moved 5.3 k CartPole DQN
+         chunks/s into the replay process (`ddsrl bench transport`). Answering at once (here
+         and the reader's heartbeatResponseDelay) and a heartbeat every 20 ms: about 26 k.
+         The cost is one small acknowledgement per heartbeat, nothing while idle. -->
     <data_writer profile_name="ddsrl.experience.writer">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
@@ -87,6 +94,10 @@
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>20000000</nanosec></heartbeatPeriod>
+        <nackResponseDelay><sec>0</sec><nanosec>0</nanosec></nackResponseDelay>
+      </times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <!-- The replay's reader: room for several chunks from every actor (4 actors x 16). -->
@@ -104,6 +115,8 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
+      <!-- Acknowledge at once (see the writer's timing). -->
+      <times><heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay></times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 

@@ -5,13 +5,15 @@
   For: many actors with cheap environments, where the replay service's intake is the limit
   and a few milliseconds of extra latency do not matter. Still lossless (RELIABLE + KEEP_ALL
   with resource limits) and on shared memory plus loopback UDP; what changes is the depth of
-  the experience queues (more chunks in flight absorb scheduling hiccups on a busy machine)
-  and asynchronous publication of experience. Parameters, requests, replies, status and
-  control are as in default.xml.
+  the experience queues (more chunks in flight absorb scheduling hiccups on a busy machine).
+  Parameters, requests, replies, status and control are as in default.xml.
 
-  Trade-offs: memory (up to 128 chunks per actor writer, 512 in the replay's reader, a
+  Trade-offs: memory (up to 32 chunks per actor writer, 1,024 in the replay's reader, a
   16 MiB shared-memory segment per process) and freshness: with a rate-limited replay the
-  actors may be further ahead of what the learner has seen.
+  actors may be further ahead of what the learner has seen. Publication stays synchronous:
+  on 2 cores the asynchronous sending thread of every writer took CPU from the one reader
+  that does the work (4.85 M transitions/s of 16 KB chunks into the reader, 0.49 M into the
+  replay's classes, against default.xml's 3.77 M and 1.98 M).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -60,19 +62,21 @@
       </rtps>
     </participant>
 
-    <!-- Experience (actor -> replay): lossless, 8x deeper queues than default.xml and
-         ASYNCHRONOUS publication: write() hands the chunk to Fast DDS's sending thread and
-         returns, so an actor's stepping overlaps its sending. Costs: more memory, more
-         latency under load, actors further ahead of the replay. A full
-         history blocks write() for max_blocking_time, after which ddsrl retries. -->
+    <!-- Experience (actor -> replay): lossless, twice default.xml's chunks in flight per
+         writer and a reader with room for 1,024, with default.xml's timing (heartbeats every
+         20 ms, acknowledgements and repairs at once). Measured with `ddsrl bench transport`
+         (README): the most CartPole DQN chunks into the replay process of the depths tried
+         (16, 32, 64 and 256 per writer; 64, 256 and 1,024 in the reader). Deeper writer
+         histories let 4 writers on 2 cores run ahead of the one replay and starve it of CPU
+         (256 per writer: 2.8 k to 10.9 k chunks/s). -->
     <data_writer profile_name="ddsrl.experience.writer">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>128</max_samples>
+          <max_samples>32</max_samples>
           <max_instances>1</max_instances>
-          <max_samples_per_instance>128</max_samples_per_instance>
-          <allocated_samples>32</allocated_samples>
+          <max_samples_per_instance>32</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -81,18 +85,22 @@
           <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time>
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>20000000</nanosec></heartbeatPeriod>
+        <nackResponseDelay><sec>0</sec><nanosec>0</nanosec></nackResponseDelay>
+      </times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
-    <!-- The replay's reader: 4 actors x 128 chunks. -->
+    <!-- The replay's reader: room for 32 writers' histories. -->
     <data_reader profile_name="ddsrl.experience.reader">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>512</max_samples>
+          <max_samples>1024</max_samples>
           <max_instances>1</max_instances>
-          <max_samples_per_instance>512</max_samples_per_instance>
+          <max_samples_per_instance>1024</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
         </resourceLimitsQos>
       </topic>
@@ -100,6 +108,8 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
+      <!-- Acknowledge at once (see the writer's timing). -->
+      <times><heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay></times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 

@@ -13,9 +13,12 @@ using Clock = std::chrono::steady_clock;
 namespace wire = core::dds::wire;
 
 namespace {
-// How many chunks one step takes before it serves requests again: bounds the latency a burst
-// of experience adds to sample replies.
-constexpr int kChunksPerStep = 16;
+// How many chunks one step takes (in one take from DDS) before it serves requests again:
+// bounds the latency a burst of experience adds to sample replies (64 CartPole DQN chunks are
+// about 2 ms of work), and fewer takes cost more (16: about 10% fewer chunks/s on 2 cores).
+constexpr int kChunksPerStep = 64;
+// Evicted transitions kept for their arrays (ExperienceIngest::add): a chunk's worth and more.
+constexpr std::size_t kMaxSpare = 4096;
 // Bounds on what learners may ask for: a batch, and requests waiting (per learner and in all).
 constexpr std::uint32_t kMaxBatch = 1 << 16;
 constexpr std::size_t kMaxWaitingPerLearner = 64, kMaxWaiting = 1024;
@@ -70,7 +73,7 @@ bool ReplayService::step() {
     admit(std::move(request));
   }
   insert_pending();
-  take_experience();
+  const bool more = take_experience();
   insert_pending();
   serve_requests();
   if (sequencer_.resyncing() && first_chunk_ != Clock::time_point{} && Clock::now() - first_chunk_ > kResync) {
@@ -86,7 +89,9 @@ bool ReplayService::step() {
     }
   }
   publish_progress();
-  return false;
+  // Chunks may be waiting in the reader with no new arrival to wake the loop (a full reader
+  // history holds the writers back): come back at once.
+  return more;
 }
 
 void ReplayService::publish_progress() {
@@ -110,34 +115,45 @@ void ReplayService::fill_status(msg::Status& s) {
   wire::set_counters(counters(), s);
 }
 
-void ReplayService::take_experience() {
-  msg::Experience chunk;
-  for (int i = 0; i < kChunksPerStep; ++i) {
-    // Back-pressure: leave chunks in DDS while anything built is still waiting to go in.
-    if (!pending_.empty()) return;
-    if (options_.queue && queue_.size() >= options_.queue_capacity) return;
-    if (!experience_->take(chunk)) return;
-    if (chunk.role() != "actor" || !loop_->gate().admit(chunk.role(), chunk.index(), chunk.incarnation())) {
-      ++rejected_["duplicate_sender"];  // another process speaks for this actor index
-      continue;
-    }
-    // Taken in, valid or not: the sender may go on (pacing is flow control, not acceptance).
-    // Resends after a restart: what the replay holds already is dropped, what ran ahead of a
-    // resend waits for it (replay/chunk_sequencer.hpp).
-    if (first_chunk_ == Clock::time_point{}) first_chunk_ = Clock::now();
-    const std::uint64_t missing = sequencer_.missing_chunks();
-    const ChunkSequencer::Verdict verdict =
-        sequencer_.admit(chunk.index(), chunk.incarnation(), chunk.chunk_number(), chunk.resend() != 0);
-    if (verdict != ChunkSequencer::Verdict::kTake) continue;
-    missing_steps_ += (sequencer_.missing_chunks() - missing) * chunk.reward().size();
-    progress_changed_ = true;
-    const std::string why = core::validate_chunk(wire::view_of(chunk), options_.expect);
-    if (!why.empty()) {
-      ++rejected_[why];
-      continue;
-    }
-    accept(chunk);
+bool ReplayService::take_experience() {
+  // Back-pressure: leave chunks in DDS while anything built is still waiting to go in.
+  insert_pending();
+  if (!pending_.empty()) return false;
+  std::size_t room = kChunksPerStep;
+  if (options_.queue) room = std::min(room, options_.queue_capacity - std::min(options_.queue_capacity, queue_.size()));
+  if (room == 0) return false;
+  // One take of up to `room` chunks: the reader's lock once, not once per chunk. Each chunk's
+  // transitions go in before the next (what the rate limiter refuses waits in pending_: at
+  // most this batch's).
+  const std::size_t taken = experience_->take_each(room, [this](msg::Experience& chunk, std::chrono::system_clock::time_point sent) {
+    intake_latency_ms_.add(std::chrono::duration<double, std::milli>(std::chrono::system_clock::now() - sent).count());
+    take_in(chunk);
+    insert_pending();
+  });
+  return taken == room;  // more may be waiting
+}
+
+void ReplayService::take_in(msg::Experience& chunk) {
+  if (chunk.role() != "actor" || !loop_->gate().admit(chunk.role(), chunk.index(), chunk.incarnation())) {
+    ++rejected_["duplicate_sender"];  // another process speaks for this actor index
+    return;
   }
+  // Taken in, valid or not: the sender may go on (pacing is flow control, not acceptance).
+  // Resends after a restart: what the replay holds already is dropped, what ran ahead of a
+  // resend waits for it (replay/chunk_sequencer.hpp).
+  if (first_chunk_ == Clock::time_point{}) first_chunk_ = Clock::now();
+  const std::uint64_t missing = sequencer_.missing_chunks();
+  const ChunkSequencer::Verdict verdict =
+      sequencer_.admit(chunk.index(), chunk.incarnation(), chunk.chunk_number(), chunk.resend() != 0);
+  if (verdict != ChunkSequencer::Verdict::kTake) return;
+  missing_steps_ += (sequencer_.missing_chunks() - missing) * chunk.reward().size();
+  progress_changed_ = true;
+  const std::string why = core::validate_chunk(wire::view_of(chunk), options_.expect);
+  if (!why.empty()) {
+    ++rejected_[why];
+    return;
+  }
+  accept(chunk);
 }
 
 void ReplayService::accept(msg::Experience& c) {
@@ -156,7 +172,7 @@ void ReplayService::accept(msg::Experience& c) {
     return;
   }
   ready_.clear();
-  ingest_.add(wire::view_of(c), ready_);
+  ingest_.add(wire::view_of(c), ready_, &spare_);
   for (Transition& t : ready_) pending_.push_back(std::move(t));
 }
 
@@ -170,6 +186,8 @@ void ReplayService::insert_pending() {
       if (!inserted) return;
       ++pending_table_;
     }
+    // What the last table evicted for it: arrays for the next transitions to be built in.
+    if (pending_.front().obs.capacity() > 0 && spare_.size() < kMaxSpare) spare_.push_back(std::move(pending_.front()));
     pending_.pop_front();
     pending_table_ = 0;
   }
@@ -333,6 +351,12 @@ core::Metrics ReplayService::counters() const {
   add("reply_retries", static_cast<double>(reply_retries_));
   add("requests_waiting", static_cast<double>(waiting_.size()));
   add("stream_breaks", static_cast<double>(ingest_.stream_breaks()));
+  // Send to take of the last chunks (the writers' source timestamps: the same host, or hosts
+  // whose clocks are synced).
+  if (intake_latency_ms_.size() > 0) {
+    add("intake_latency_p50_ms", intake_latency_ms_.percentile(0.5));
+    add("intake_latency_p99_ms", intake_latency_ms_.percentile(0.99));
+  }
   for (const auto& [actor, n] : chunks_from_) add("chunks_from." + std::to_string(actor), static_cast<double>(n));
   add("pending", static_cast<double>(pending_.size()));
   // What a restart restored and had re-delivered, and what never arrived (launcher: transitions

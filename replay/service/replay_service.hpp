@@ -41,6 +41,7 @@
 #include "core/dds/node.hpp"
 #include "core/dds/participant.hpp"
 #include "core/metrics.hpp"
+#include "core/recent_samples.hpp"
 #include "core/chunk_validator.hpp"
 #include "core/io/snapshot_store.hpp"
 #include "replay/chunk_sequencer.hpp"
@@ -102,7 +103,10 @@ class ReplayService final : public core::dds::NodeWork {
   void collect_write(bool wait);
   // Transitions held: in every table (the largest), or chunks queued.
   std::uint64_t items() const;
-  void take_experience();
+  // Takes up to kChunksPerStep chunks; true when it took that many (more may be waiting).
+  bool take_experience();
+  // One chunk taken from DDS: the sender's identity, its place in the stream, its validity.
+  void take_in(msg::Experience& chunk);
   void accept(msg::Experience& chunk);  // may move the chunk out
   void insert_pending();
   void serve_requests();
@@ -139,6 +143,7 @@ class ReplayService final : public core::dds::NodeWork {
   std::uint64_t reply_retries_ = 0;
   ExperienceIngest ingest_;
   std::vector<Transition> ready_;
+  std::vector<Transition> spare_;  // evicted items whose arrays new transitions reuse
   std::vector<SampledItem> sampled_;
   std::map<std::string, std::uint64_t> rejected_;
   std::map<std::uint32_t, std::uint64_t> chunks_from_;  // accepted, per actor index
@@ -147,6 +152,7 @@ class ReplayService final : public core::dds::NodeWork {
   std::chrono::steady_clock::time_point progress_sent_{};
   std::uint64_t progress_sequence_ = 0;
   std::uint64_t chunks_ = 0, steps_ = 0, requests_served_ = 0, missing_steps_ = 0;
+  core::RecentSamples intake_latency_ms_{1024};  // of the last chunks taken
 
   // Snapshots and what a restart restored and had re-delivered (this incarnation).
   std::unique_ptr<core::io::SnapshotStore> store_;

@@ -53,6 +53,47 @@ TEST(Dds, ExperienceCrossesBetweenParticipantsOfOneRun) {
   EXPECT_EQ(received, 10);
 }
 
+TEST(Dds, TakeEachTakesABatchInOrderWithItsSendTimes) {
+  const int domain = test_domain(4);
+  const std::string run = "dds-batch-" + std::to_string(getpid());
+  Participant a(options(run, domain)), b(options(run, domain));
+  Signal signal;
+  auto writer = a.writer<ddsrl::msg::Experience>(profile::kExperienceWriter);
+  auto reader = b.reader<ddsrl::msg::Experience>(profile::kExperienceReader, &signal);
+  ASSERT_TRUE(writer->wait_for_matched(1, Clock::now() + std::chrono::seconds(20)));
+  const auto before = std::chrono::system_clock::now();
+  for (int i = 0; i < 12; ++i) {
+    ddsrl::msg::Experience chunk;
+    chunk.run(run);
+    chunk.chunk_number(static_cast<unsigned long long>(i));
+    chunk.obs(std::vector<float>(100, static_cast<float>(i)));
+    ASSERT_TRUE(writer->write(chunk, Clock::now() + std::chrono::seconds(10)));
+  }
+  ASSERT_TRUE(writer->wait_for_acknowledgments(Clock::now() + std::chrono::seconds(20)));
+  std::vector<ddsrl::msg::Experience> got;
+  std::vector<std::size_t> batches;
+  const auto deadline = Clock::now() + std::chrono::seconds(20);
+  while (got.size() < 12 && Clock::now() < deadline) {
+    const std::size_t n = reader->take_each(5, [&](ddsrl::msg::Experience& c, std::chrono::system_clock::time_point sent) {
+      EXPECT_GE(sent, before - std::chrono::seconds(1));
+      EXPECT_LE(sent, std::chrono::system_clock::now() + std::chrono::seconds(1));
+      got.push_back(std::move(c));  // the loan may be moved from
+    });
+    if (n > 0) batches.push_back(n);
+  }
+  ASSERT_EQ(got.size(), 12u);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].chunk_number(), i);  // reliable and in order across batches
+    EXPECT_EQ(got[i].obs(), std::vector<float>(100, static_cast<float>(i)));
+  }
+  // Everything was in the reader before the first take: batches of at most 5, the first full.
+  ASSERT_FALSE(batches.empty());
+  EXPECT_EQ(batches.front(), 5u);
+  for (std::size_t n : batches) EXPECT_LE(n, 5u);
+  EXPECT_EQ(reader->take_each(5, [](ddsrl::msg::Experience&, std::chrono::system_clock::time_point) {}), 0u);
+  EXPECT_EQ(reader->take_each(0, [](ddsrl::msg::Experience&, std::chrono::system_clock::time_point) {}), 0u);
+}
+
 TEST(Dds, RunsInDifferentPartitionsNeverMatch) {
   const int domain = test_domain(1);
   const std::string run = "dds-iso-" + std::to_string(getpid());

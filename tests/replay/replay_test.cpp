@@ -201,6 +201,31 @@ TEST(Table, EvictsTheOldestAtCapacity) {
   for (const SampledItem& s : out) EXPECT_GE(s.item.obs[0], 7.0f);
 }
 
+TEST(Table, AnInsertIntoAFullTableHandsBackTheEvictedItem) {
+  // The replay reuses the evicted item's arrays for the next transitions it builds: what comes
+  // back must be exactly the oldest item, and what goes in exactly the new one.
+  TableOptions o;
+  o.capacity = 3;
+  o.rate_limiter = {1, 0.0, 1.0};
+  Table table(o);
+  for (int i = 0; i < 3; ++i) {
+    Transition t = item(static_cast<float>(i));
+    ASSERT_TRUE(table.try_move_in(t));
+    EXPECT_TRUE(t.obs.empty()) << "room left: nothing is handed back";
+  }
+  for (int i = 3; i < 8; ++i) {
+    Transition t = item(static_cast<float>(i));
+    ASSERT_TRUE(table.try_move_in(t));
+    ASSERT_EQ(t, item(static_cast<float>(i - 3))) << "the oldest, evicted, comes back whole";
+  }
+  std::vector<SampledItem> out;
+  ASSERT_TRUE(table.try_sample(300, out));
+  for (const SampledItem& s : out) {
+    EXPECT_GE(s.item.obs[0], 5.0f);
+    EXPECT_EQ(s.item, item(s.item.obs[0]));
+  }
+}
+
 TEST(Table, QueueReturnsEachItemOnceInOrder) {
   TableOptions o;
   o.sampler = "fifo";

@@ -1,0 +1,60 @@
+"""`ddsrl bench transport` (README "What each profile moves"): a real replay process, end to end.
+
+Short runs (1 s per mode, 2 writers), so the figures are not judged here (benchmarks are not
+timed tests); what is: every mode ran, nothing was lost or refused on the lossless default
+profile, the replay process counted every chunk the writers sent with the transitions a chunk
+of the config carries, the learner stand-in was served batches (the rate limiter as configured
+lets sampling through), and bad arguments are refused with a message naming them.
+"""
+import json
+import subprocess
+
+import pytest
+
+
+def bench(ddsrl, domain, *args, timeout=240):
+    return subprocess.run([ddsrl, "bench", "transport", "--domain", str(domain), *args],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.timeout(240)
+def test_every_mode_through_a_replay_process(ddsrl, domain):
+    p = bench(ddsrl, domain, "--writers", "2", "--seconds", "1", "--param-readers", "1", "--json")
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["env"] == "CartPole-v1" and out["chunk_steps"] == 16 and out["transitions_per_chunk"] == 16
+    for mode in ("raw", "layer", "replay", "intake"):
+        m = out[mode]
+        assert m["samples"] > 0, (mode, m)
+        assert m["loss"] == 0, (mode, m)
+        assert m["rejected"] == 0, (mode, m)
+        assert m["samples_per_second"] > 0 and m["latency_p50_ms"] >= 0, (mode, m)
+    for mode in ("layer", "replay", "intake"):
+        # Transitions are counted by whoever took the chunks: 16 per chunk.
+        assert abs(out[mode]["transitions_per_second"] / out[mode]["samples_per_second"] - 16) < 1e-6, out[mode]
+    # The preset's rate limiter (32 samples per insert) admits sampling once 1000 are in.
+    assert out["replay"]["sampled_transitions_per_second"] > 0, out["replay"]
+    assert out["parameters"]["received"] > 0
+
+
+@pytest.mark.timeout(120)
+def test_chunk_steps_and_config(ddsrl, domain):
+    p = bench(ddsrl, domain, "--writers", "1", "--seconds", "0.5", "--param-readers", "1", "--modes", "intake",
+              "--chunk-steps", "4", "--config", "pendulum_sac", "--json")
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["env"] == "Pendulum-v1" and out["transitions_per_chunk"] == 4, out
+    assert "raw" not in out and out["intake"]["loss"] == 0 and out["intake"]["rejected"] == 0, out
+
+
+def test_refuses_what_it_cannot_run(ddsrl, domain, tmp_path):
+    p = bench(ddsrl, domain, "--config", "cartpole_ppo", timeout=60)
+    assert p.returncode != 0 and "off-policy" in p.stderr, p.stderr
+    for bad in (["--chunk-steps", "0"], ["--chunk-steps", "nan"], ["--modes", "raw,bogus"], ["--seconds", "nan"],
+                ["--config", "no_such_preset"], ["--writers", "0"]):
+        p = bench(ddsrl, domain, *bad, timeout=60)
+        assert p.returncode != 0 and bad[0] in p.stderr + p.stdout or bad[1] in p.stderr, (bad, p.stderr)
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("env: CartPole-v1\nalgorithm: dqn\ndqn: {batch_size: -3}\n")
+    p = bench(ddsrl, domain, "--config", str(broken), timeout=60)
+    assert p.returncode != 0 and "broken.yaml" in p.stderr, p.stderr
