@@ -36,6 +36,8 @@ ddsrl_test(gae_test SOURCES learner/gae_test.cpp LIBS ddsrl_learner)
 ddsrl_test(vtrace_test SOURCES learner/vtrace_test.cpp LIBS ddsrl_learner)
 ddsrl_test(dqn_test SOURCES learner/dqn_test.cpp LIBS ddsrl_learner)
 ddsrl_test(sac_td3_test SOURCES learner/sac_td3_test.cpp LIBS ddsrl_learner)
+# REINFORCE: its policy gradient against finite differences, its baseline, the incomplete tail.
+ddsrl_test(reinforce_test SOURCES learner/reinforce_test.cpp LIBS ddsrl_learner)
 ddsrl_test(continuous_explorer_test SOURCES actor/continuous_explorer_test.cpp LIBS ddsrl_actor)
 ddsrl_test(trpo_test SOURCES learner/trpo_test.cpp LIBS ddsrl_learner ddsrl_actor)
 # Every algorithm's learner restored from a snapshot makes bit-identical updates.
