@@ -63,11 +63,23 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   fc.snapshot_seconds = f.number("snapshot_seconds", fc.snapshot_seconds, 0, 86400);
   // An off-policy actor's chunk is chunk_steps vector steps of its envs: one longer than the
   // replay takes in (core::ChunkExpectation) would be built, sent and always refused.
+  const long max_chunk = core::ChunkExpectation{}.max_steps;
   const long chunk = static_cast<long>(fc.chunk_steps) * fc.actor_envs(c.envs);
-  if (!rollouts && chunk > core::ChunkExpectation{}.max_steps) {
+  if (!rollouts && chunk > max_chunk) {
     throw core::ConfigError(c.path + ": fleet.chunk_steps x envs per actor is " + std::to_string(chunk) +
-                            " steps per chunk, more than the replay takes (" +
-                            std::to_string(core::ChunkExpectation{}.max_steps) + ")");
+                            " steps per chunk, more than the replay takes (" + std::to_string(max_chunk) + ")");
+  }
+  // An on-policy actor sends each rollout as one chunk: n_steps vector steps of its envs. The
+  // rollout's length does not depend on the problem (only its reward scaling does), so an
+  // empty one serves here, before the environment is made.
+  if (rollouts) {
+    const long rollout = static_cast<long>(c.algorithm->acting(learner::Problem{}).rollout_steps) * fc.actor_envs(c.envs);
+    if (rollout > max_chunk) {
+      const std::string envs_key = fc.envs_per_actor > 0 ? "fleet.envs_per_actor" : "envs / fleet.actors";
+      throw core::ConfigError(c.path + ": " + c.algorithm_name + ".n_steps x envs per actor (" + envs_key + ") is " +
+                              std::to_string(rollout) + " steps per rollout, more than the replay takes in one chunk (" +
+                              std::to_string(max_chunk) + ")");
+    }
   }
   root.expect_all_used();
   c.resolved_yaml = root.dump();

@@ -65,6 +65,15 @@ CONFIG_ERRORS = [
     # 65,536 vector steps of 4,096 envs: a chunk of 268 M steps (12 GB) the replay would refuse.
     pytest.param("env: CartPole-v1\nalgorithm: dqn\nenvs: 4096\nfleet:\n  actors: 1\n  chunk_steps: 65536\n",
                  "train", ["fleet.chunk_steps x envs per actor is 268435456 steps"], id="train-chunk-beyond-the-replay"),
+    # An on-policy actor sends its rollout as one chunk: 1,024 vector steps of 4,096 envs (or of
+    # 2,048 per actor) is more than the replay takes in one, refused before anything starts.
+    pytest.param("env: CartPole-v1\nalgorithm: ppo\nenvs: 4096\nfleet:\n  actors: 1\nppo:\n  n_steps: 1024\n",
+                 "train", ["ppo.n_steps x envs per actor (envs / fleet.actors) is 4194304 steps per rollout",
+                           "(1048576)"], id="train-rollout-beyond-the-replay"),
+    pytest.param("env: CartPole-v1\nalgorithm: reinforce\nfleet:\n  actors: 2\n  envs_per_actor: 2048\n"
+                 "reinforce:\n  n_steps: 513\n",
+                 "launch", ["reinforce.n_steps x envs per actor (fleet.envs_per_actor) is 1050624 steps per rollout"],
+                 id="launch-rollout-beyond-the-replay"),
 ]
 
 
