@@ -4,6 +4,7 @@
 
 #include "actor/continuous_explorer.hpp"
 #include "actor/epsilon_greedy.hpp"
+#include "actor/imitation_collector.hpp"
 #include "actor/rollout_collector.hpp"
 
 namespace ddsrl::actor {
@@ -18,7 +19,7 @@ core::SquashedPolicy& squashed(core::Model& model) {
 }  // namespace
 
 std::unique_ptr<Behaviour> make_behaviour(const core::ActingSpec& spec, const ActorPlace& place, envs::VectorEnv& env,
-                                          core::Model& model, std::uint64_t seed) {
+                                          core::Model& model, std::uint64_t seed, const ExpertFactory& expert) {
   // One line per behaviour: what a new action model adds here.
   if (spec.behaviour == "rollouts") {
     auto* policy = dynamic_cast<core::ActorCritic*>(&model);
@@ -39,8 +40,14 @@ std::unique_ptr<Behaviour> make_behaviour(const core::ActingSpec& spec, const Ac
   if (spec.behaviour == "gaussian_noise") {
     return std::make_unique<ContinuousExplorer>(env, squashed(model), spec, place, ContinuousExplorer::Mode::kNoise, seed);
   }
+  if (spec.behaviour == "imitation") {
+    auto* policy = dynamic_cast<core::ActorCritic*>(&model);
+    if (policy == nullptr) throw std::invalid_argument("imitation needs an actor-critic, not " + model.layout().kind);
+    if (!expert) throw std::invalid_argument("imitation needs an expert, and none was given to the actor");
+    return std::make_unique<ImitationCollector>(env, *policy, spec, expert, seed);
+  }
   throw std::invalid_argument("unknown behaviour '" + spec.behaviour +
-                              "' (known: rollouts, epsilon_greedy, squashed_gaussian, gaussian_noise)");
+                              "' (known: rollouts, epsilon_greedy, squashed_gaussian, gaussian_noise, imitation)");
 }
 
 }  // namespace ddsrl::actor

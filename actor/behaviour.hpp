@@ -8,7 +8,10 @@
 
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
+#include <span>
+#include <vector>
 
 #include "core/acting_spec.hpp"
 #include "core/experience.hpp"
@@ -47,10 +50,20 @@ struct ActorPlace {
   bool learner_keeps_statistics = false;
 };
 
+// An expert that labels steps (the "imitation" behaviour): its action for the environment
+// `env` in its current state, whose observation is `obs` (a discrete action's index into
+// `discrete`, a box action into `continuous`). It may keep state between calls (a warm start).
+using Expert = std::function<void(const envs::Env& env, std::span<const float> obs, std::int64_t& discrete,
+                                  std::vector<float>& continuous)>;
+// Makes one expert per environment of the actor. The actor knows no controller: the layer that
+// starts it injects this (experiment/roles.cpp, from core::ActingSpec::expert).
+using ExpertFactory = std::function<Expert()>;
+
 // The behaviour `spec` names over `env` (reset here with `seed`) and `model`; both must
-// outlive it. Throws std::invalid_argument for an unknown behaviour or a model or environment
-// it cannot drive.
+// outlive it. `expert` is used by the "imitation" behaviour only. Throws std::invalid_argument
+// for an unknown behaviour, a model or environment it cannot drive, or an imitation behaviour
+// without an expert.
 std::unique_ptr<Behaviour> make_behaviour(const core::ActingSpec& spec, const ActorPlace& place, envs::VectorEnv& env,
-                                          core::Model& model, std::uint64_t seed);
+                                          core::Model& model, std::uint64_t seed, const ExpertFactory& expert = {});
 
 }  // namespace ddsrl::actor

@@ -48,6 +48,21 @@ struct ActingSpec {
   std::string noise_type = "normal";
   float noise_std = 0.1f;
   float ou_theta = 0.15f, ou_dt = 0.01f;
+  // "imitation": rollouts of rollout_steps per env in which an expert (made by the layer that
+  // starts the actor, from `expert`) labels every step; the chunk's action is the label. What
+  // acts: the expert ("bc"); in an actor's chunk i (its i-th collect) the expert with
+  // probability imitation_beta^i, else the policy's deterministic action ("dagger", chunk 0 the
+  // expert's); the expert's action plus Gaussian noise of std imitation_noise per dimension, or
+  // for a discrete space a uniformly random action with probability imitation_noise ("dart").
+  std::string imitation_method = "dagger";
+  std::string expert;           // a controller name or a policy file (experiment/expert.hpp)
+  int expert_horizon = 0;       // ilqr, mpc: steps planned (0: the controller's default)
+  bool expert_warm_start = false;
+  double imitation_beta = 0.0;
+  double imitation_noise = 0.0;
+  // A collection episode is cut (recorded as truncated, the env restarted) after this many
+  // steps; 0: episodes run to their own end. Evaluation episodes are never cut.
+  int imitation_episode_steps = 0;
 };
 
 }  // namespace ddsrl::core

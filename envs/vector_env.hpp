@@ -41,6 +41,11 @@ class VectorEnv {
   virtual void step(std::span<const std::int32_t> actions) = 0;
   // Steps env i with actions[i*A .. (i+1)*A) (a box space of dimension A; K*A floats).
   virtual void step(std::span<const float> actions) = 0;
+  // Ends env i's episode now, without a step (a collection that cuts episodes short): it
+  // resets, continuing its own random stream, and obs() holds its new first observation; the
+  // cut episode's totals are dropped (episode_return() and episode_length() keep the last
+  // ended one's). Throws EnvError for i outside [0, K).
+  virtual void restart(int i) = 0;
 
   std::span<const float> obs() const { return obs_; }
   std::span<const float> final_obs() const { return final_obs_; }
@@ -119,6 +124,13 @@ class VectorEnvOf final : public VectorEnv {
       const Action a = Action::continuous(actions.subspan(static_cast<std::size_t>(i) * action_dim_, action_dim_));
       after_step(i, envs_[i]->step(a, obs_span(i)));
     }
+  }
+
+  void restart(int i) override {
+    if (i < 0 || i >= size_) throw EnvError(spec_.id + ": no env " + std::to_string(i) + " of " + std::to_string(size_));
+    running_return_[i] = 0.0;
+    running_length_[i] = 0;
+    envs_[i]->reset(obs_span(i));
   }
 
   const Env& env(int i) const override { return *envs_.at(i); }

@@ -11,6 +11,7 @@
 #include "core/policy_file.hpp"
 #include "envs/registry.hpp"
 #include "evaluation/controllers.hpp"
+#include "experiment/expert.hpp"
 #include "evaluation/evaluate.hpp"
 #include "learner/imitation.hpp"
 
@@ -21,34 +22,14 @@ using nlohmann::json;
 
 // The expert for `env` (an instance of the config's environment it may read the state of).
 evaluation::ActFn make_expert(const ImitationConfig& c, envs::Env& env) {
-  const std::vector<std::string>& names = evaluation::controller_names();
-  if (std::find(names.begin(), names.end(), c.expert) != names.end()) {
-    try {
-      return evaluation::make_controller(c.expert, env, {c.env_id, c.env_options, c.expert_horizon, c.expert_warm_start})
-          .act;
-    } catch (const std::exception& e) {
-      throw core::ConfigError(c.path + ": imitation.expert: " + e.what());
-    }
-  }
-  core::PolicyFile file;
-  try {
-    file = core::read_policy_file(c.expert);
-  } catch (const std::exception& e) {
-    throw core::ConfigError(c.path + ": imitation.expert: " + e.what());
-  }
-  const std::string env_id = file.metadata.value("env", std::string());
-  if (env_id != c.env_id) {
-    throw core::ConfigError(c.path + ": imitation.expert: " + c.expert + " is a policy for '" + env_id + "', not " +
-                            c.env_id);
-  }
-  std::shared_ptr<core::Model> model(std::move(file.model));
-  if (model->layout().obs_dim != env.spec().observation_space.flat_size()) {
-    throw core::ConfigError(c.path + ": imitation.expert: " + c.expert + " takes observations of " +
-                            std::to_string(model->layout().obs_dim) + " values, " + c.env_id + " gives " +
-                            std::to_string(env.spec().observation_space.flat_size()));
-  }
-  evaluation::ActFn act = evaluation::deterministic_policy(*model);
-  return [model, act](std::span<const float> obs, std::int64_t& d, std::vector<float>& u) { act(obs, d, u); };
+  ExpertSpec spec;
+  spec.config_path = c.path;
+  spec.env_id = c.env_id;
+  spec.env_options = c.env_options;
+  spec.expert = c.expert;
+  spec.horizon = c.expert_horizon;
+  spec.warm_start = c.expert_warm_start;
+  return experiment::make_expert(spec, env);
 }
 
 // Collects, labels, fits and evaluates, round by round.

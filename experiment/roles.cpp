@@ -4,6 +4,7 @@
 
 #include "core/config.hpp"
 #include "core/data_files.hpp"
+#include "experiment/expert.hpp"
 
 namespace ddsrl::experiment {
 namespace {
@@ -95,6 +96,10 @@ actor::ActorNodeOptions actor_options(const RunConfig& c, const FleetArgs& a) {
   o.experience = c.algorithm->experience();
   o.acting = c.algorithm->acting(p);
   o.acting.apex = c.fleet.apex_epsilon;
+  // Imitation: the expert labels on the actor's side; the actor layer knows no controller.
+  if (o.acting.behaviour == "imitation") {
+    o.expert = expert_factory(expert_spec(c.path, c.env_id, c.env_options, o.acting));
+  }
   // The learner keeps the run's observation statistics and reward scale (learner/node).
   o.place = {a.index, c.fleet.actors, c.fleet.chunk_steps, /*learner_keeps_statistics=*/true};
   o.max_policy_lag = c.fleet.max_policy_lag;

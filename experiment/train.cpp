@@ -13,6 +13,7 @@
 #include "core/policy_file.hpp"
 #include "envs/registry.hpp"
 #include "evaluation/evaluate.hpp"
+#include "experiment/expert.hpp"
 #include "experiment/progress_line.hpp"
 #include "experiment/run_folder.hpp"
 #include "replay/experience_ingest.hpp"
@@ -243,7 +244,10 @@ json train(const RunConfig& c, const TrainOptions& options) {
   std::unique_ptr<core::Model> model = make_model(c, p, c.seed);
   // One actor stepping every env; transitions go in one vector step at a time.
   const actor::ActorPlace place{0, 1, 1};
-  std::unique_ptr<actor::Behaviour> behaviour = actor::make_behaviour(c.algorithm->acting(p), place, *venv, *model, c.seed);
+  const core::ActingSpec acting = c.algorithm->acting(p);
+  actor::ExpertFactory expert;  // imitation: the expert labels each step
+  if (acting.behaviour == "imitation") expert = expert_factory(expert_spec(c.path, c.env_id, c.env_options, acting));
+  std::unique_ptr<actor::Behaviour> behaviour = actor::make_behaviour(acting, place, *venv, *model, c.seed, expert);
   Trainer trainer(c, *model, options);
   if (trainer.folder()) core::log::add_file(trainer.folder()->path("train.log"));
   core::log::info() << c.env_id << " " << c.algorithm_name << ", seed " << c.seed << ", from " << c.path

@@ -6,7 +6,10 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/config.hpp"
+#include "core/io/rng_state.hpp"
 #include "core/nn/distributions.hpp"
+#include "learner/on_policy_algorithm.hpp"
 
 namespace ddsrl::learner {
 
@@ -117,6 +120,123 @@ Eigen::VectorXd ImitationLearner::squared_error(const Eigen::Ref<const Eigen::Ma
   Matrix actions;
   policy_.act_deterministic(obs, unused, actions);
   return ((actions - labels).array().square().rowwise().mean()).cast<double>();
+}
+
+void ImitationLearner::save_state(core::io::Writer& out) const {
+  core::io::write_rng(out, rng_);
+  optimizer_.save_state(out);
+  out.i64(size_);
+  out.floats(obs_);
+  out.floats(labels_);
+}
+
+void ImitationLearner::load_state(core::io::Reader& in) {
+  const std::mt19937_64 rng = core::io::read_rng(in, "imitation generator");
+  core::nn::Adam optimizer = optimizer_;
+  optimizer.load_state(in);
+  const std::int64_t size = in.i64("imitation samples");
+  constexpr std::int64_t kMaxSamples = 1L << 26;
+  if (size < 0 || size > kMaxSamples) in.fail("imitation samples", std::to_string(size) + " samples");
+  std::vector<float> obs = in.floats("imitation observations", static_cast<std::size_t>(size) * obs_dim_);
+  std::vector<float> labels = in.floats("imitation labels", static_cast<std::size_t>(size) * label_dim_);
+  if (obs.size() != static_cast<std::size_t>(size) * obs_dim_ || labels.size() != static_cast<std::size_t>(size) * label_dim_) {
+    in.fail("imitation aggregate", std::to_string(obs.size()) + " observation and " + std::to_string(labels.size()) +
+                                       " label values for " + std::to_string(size) + " samples");
+  }
+  for (float v : obs) {
+    if (!std::isfinite(v)) in.fail("imitation observations", "a non-finite value");
+  }
+  for (float v : labels) {
+    if (!std::isfinite(v)) in.fail("imitation labels", "a non-finite value");
+  }
+  rng_ = rng;
+  optimizer_ = std::move(optimizer);
+  size_ = size;
+  obs_ = std::move(obs);
+  labels_ = std::move(labels);
+  order_.clear();
+  cursor_ = 0;
+}
+
+// ---- Through the fleet. ----
+
+ImitationRolloutLearner::ImitationRolloutLearner(core::ActorCritic& policy, ImitationHyperparameters hp,
+                                                 std::uint64_t seed)
+    : learner_(policy, hp, seed), discrete_(policy.spec().discrete) {}
+
+void ImitationRolloutLearner::learn(const core::Rollout& r, float, core::Metrics& metrics) {
+  if (discrete_) {
+    labels_.resize(1, r.size());
+    for (int n = 0; n < r.size(); ++n) labels_(0, n) = static_cast<float>(r.discrete_actions[static_cast<std::size_t>(n)]);
+  } else {
+    labels_ = r.continuous_actions;
+  }
+  try {
+    learner_.add(r.obs, labels_);
+  } catch (const std::invalid_argument&) {
+    ++refused_;
+  }
+  learner_.fit(metrics);
+  core::set_metric(metrics, "train/refused_labels", static_cast<double>(refused_));
+}
+
+void ImitationRolloutLearner::save_state(core::io::Writer& out) const {
+  write_state_header(out, "imitation", 1);
+  out.i64(refused_);
+  learner_.save_state(out);
+}
+
+void ImitationRolloutLearner::load_state(core::io::Reader& in) {
+  read_state_header(in, "imitation", 1);
+  const std::int64_t refused = in.i64("imitation refused");
+  learner_.load_state(in);
+  refused_ = refused;
+}
+
+namespace {
+
+class ImitationAlgorithm final : public OnPolicyAlgorithm {
+ public:
+  ImitationAlgorithm(ImitationHyperparameters hp, core::ActingSpec acting)
+      : OnPolicyAlgorithm(acting.rollout_steps, 0.99f), hp_(hp), acting_(std::move(acting)) {}
+  std::unique_ptr<RolloutLearner> make_rollout_learner(core::Model& model, const Problem&,
+                                                       std::uint64_t seed) const override {
+    return std::make_unique<ImitationRolloutLearner>(actor_critic(model), hp_, seed + 1);
+  }
+  core::ActingSpec acting(const Problem&) const override { return acting_; }
+  std::string unsuitable(const Problem& p) const override {
+    if (p.network.discrete && acting_.imitation_method == "dart" && acting_.imitation_noise > 1) {
+      return "imitation.noise is a probability on a discrete action space (at most 1), not " +
+             std::to_string(acting_.imitation_noise);
+    }
+    return "";
+  }
+
+ private:
+  ImitationHyperparameters hp_;
+  core::ActingSpec acting_;
+};
+
+}  // namespace
+
+std::unique_ptr<Algorithm> configure_imitation(core::ConfigNode& s) {
+  core::ActingSpec a;
+  a.behaviour = "imitation";
+  a.imitation_method = s.choice("method", "dagger", {"bc", "dagger", "dart"});
+  a.expert = s.text("expert", "mpc");
+  if (a.expert.empty()) throw core::ConfigError(s.file() + ": imitation.expert: empty (a controller name or a policy file)");
+  a.expert_horizon = static_cast<int>(s.integer("expert_horizon", 0, 0, 100000));
+  a.expert_warm_start = s.flag("expert_warm_start", false);
+  a.rollout_steps = static_cast<int>(s.integer("n_steps", 50, 1, 1 << 20));
+  a.imitation_episode_steps = static_cast<int>(s.integer("episode_steps", 0, 0, 1 << 30));
+  a.imitation_beta = s.number("beta", 0.0, 0, 1);
+  a.imitation_noise = s.number("noise", 0.5, 0, 1e6);
+  ImitationHyperparameters hp;
+  hp.learning_rate = static_cast<float>(s.number("learning_rate", hp.learning_rate, 1e-12, 10));
+  hp.batch_size = static_cast<int>(s.integer("batch_size", hp.batch_size, 1, 1 << 20));
+  hp.updates_per_round = static_cast<int>(s.integer("updates_per_round", hp.updates_per_round, 1, 1 << 24));
+  hp.max_grad_norm = static_cast<float>(s.number("max_grad_norm", hp.max_grad_norm, 0, 1e9));
+  return std::make_unique<ImitationAlgorithm>(hp, a);
 }
 
 }  // namespace ddsrl::learner

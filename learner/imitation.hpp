@@ -15,14 +15,24 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <random>
 #include <vector>
 
+#include "core/io/reader.hpp"
+#include "core/io/writer.hpp"
 #include "core/metrics.hpp"
 #include "core/nn/optimizer.hpp"
 #include "core/policy.hpp"
+#include "learner/learner.hpp"
+
+namespace ddsrl::core {
+class ConfigNode;
+}  // namespace ddsrl::core
 
 namespace ddsrl::learner {
+
+class Algorithm;
 
 struct ImitationHyperparameters {
   float learning_rate = 1e-3f;   // Adam; the `imitation` library's BC uses Adam at 1e-3
@@ -54,6 +64,12 @@ class ImitationLearner {
   Eigen::VectorXd squared_error(const Eigen::Ref<const Eigen::MatrixXf>& obs,
                                 const Eigen::Ref<const Eigen::MatrixXf>& labels);
 
+  // The aggregate, the optimizer and the generator (the policy is the caller's to save): a
+  // learner made the same way and loaded with it fits exactly as this one would. load_state()
+  // throws core::io::FormatError for another policy's sizes, leaving the learner unchanged.
+  void save_state(core::io::Writer& out) const;
+  void load_state(core::io::Reader& in);
+
  private:
   core::ActorCritic& policy_;
   ImitationHyperparameters hp_;
@@ -66,5 +82,32 @@ class ImitationLearner {
   std::vector<long> order_;
   long cursor_ = 0;                  // position in the current epoch's order
 };
+
+// Imitation through the fleet (`algorithm: imitation`): the actors' "imitation" behaviour
+// (actor/imitation_collector.hpp) runs the learner's broadcast policy or the expert and has the
+// expert label every step; its chunks reach the learner through the replay's on-policy queue,
+// one per actor per update. Each update adds the rollout's observations and labels (the
+// chunk's actions) to the aggregate and takes updates_per_round Adam steps on it; the new
+// weights go out as the next version, which the actors act with: one DAgger round per
+// version. Its state is the ImitationLearner's, the aggregate included.
+class ImitationRolloutLearner final : public RolloutLearner {
+ public:
+  ImitationRolloutLearner(core::ActorCritic& policy, ImitationHyperparameters hp, std::uint64_t seed);
+  // Sets ImitationLearner::fit()'s metrics and "train/refused_labels" (a rollout the
+  // aggregate refused: never one the replay validated).
+  void learn(const core::Rollout& rollout, float progress_remaining, core::Metrics& metrics) override;
+  void save_state(core::io::Writer& out) const override;
+  void load_state(core::io::Reader& in) override;
+  long size() const { return learner_.size(); }
+
+ private:
+  ImitationLearner learner_;
+  bool discrete_;
+  Eigen::MatrixXf labels_;
+  long refused_ = 0;
+};
+
+// The registry entry (learner/registry.cpp): imitation read from its `imitation:` section.
+std::unique_ptr<Algorithm> configure_imitation(core::ConfigNode& section);
 
 }  // namespace ddsrl::learner

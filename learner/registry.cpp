@@ -4,6 +4,7 @@
 #include "learner/a2c.hpp"
 #include "learner/algorithm.hpp"
 #include "learner/dqn.hpp"
+#include "learner/imitation.hpp"
 #include "learner/ppo.hpp"
 #include "learner/reinforce.hpp"
 #include "learner/sac.hpp"
@@ -25,6 +26,8 @@ const std::vector<AlgorithmEntry>& algorithms() {
        configure_td3},
       {"reinforce", "REINFORCE with a learned baseline (Monte-Carlo returns)", {{64, 64}, "tanh", 1, 2},
        configure_reinforce},
+      {"imitation", "imitation of an expert: behaviour cloning, DAgger, DART (the actors label)", {{64, 64}, "tanh", 1, 2},
+       configure_imitation},
   };
   return entries;
 }

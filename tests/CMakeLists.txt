@@ -39,6 +39,8 @@ ddsrl_test(sac_td3_test SOURCES learner/sac_td3_test.cpp LIBS ddsrl_learner)
 # REINFORCE: its policy gradient against finite differences, its baseline, the incomplete tail.
 ddsrl_test(reinforce_test SOURCES learner/reinforce_test.cpp LIBS ddsrl_learner)
 ddsrl_test(continuous_explorer_test SOURCES actor/continuous_explorer_test.cpp LIBS ddsrl_actor)
+# The imitation behaviour: expert labels, what is executed per method (bc, dagger, dart).
+ddsrl_test(imitation_collector_test SOURCES actor/imitation_collector_test.cpp LIBS ddsrl_actor)
 ddsrl_test(trpo_test SOURCES learner/trpo_test.cpp LIBS ddsrl_learner ddsrl_actor)
 # Every algorithm's learner restored from a snapshot makes bit-identical updates.
 ddsrl_test(learner_state_test SOURCES learner/learner_state_test.cpp LIBS ddsrl_learner ddsrl_actor)
@@ -174,6 +176,10 @@ foreach(case "learn-ppo test_learn[ppo] 330" "learn-dqn test_learn[dqn] 330" "is
   ddsrl_pytest(fleet_${_name} fleet/test_fleet.py "${_id}" ${_timeout} DOMAIN ${_fleet_domain})
   math(EXPR _fleet_domain "${_fleet_domain} + 1")
 endforeach()
+
+# Imitation through the fleet (tests/fleet/test_imitation.py): the expert labels in the actors.
+ddsrl_pytest(fleet_imitation_dagger fleet/test_imitation.py "test_dagger_fleet" 90 DOMAIN 127)
+ddsrl_pytest(fleet_imitation_bc fleet/test_imitation.py "test_bc_fleet" 90 DOMAIN 128)
 
 # A fleet across three network namespaces over UDP, and the same through a lossy transport.
 ddsrl_pytest(fleet_netns fleet/test_netns.py "test_netns_fleet" 500 DOMAIN 116)

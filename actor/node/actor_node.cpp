@@ -14,7 +14,7 @@ ActorNode::ActorNode(ActorNodeOptions options) : o_(std::move(options)) {
   venv_ = envs::make_vector_env(o_.env_id, o_.envs, envs::EnvOptions::parse(o_.env_id, o_.env_options));
   // Every actor and every incarnation of it explores with its own stream.
   const std::uint64_t seed = o_.seed * 1000003ULL + o_.id.index * 7919ULL + o_.id.incarnation * 104729ULL;
-  behaviour_ = make_behaviour(o_.acting, o_.place, *venv_, *o_.model, seed);
+  behaviour_ = make_behaviour(o_.acting, o_.place, *venv_, *o_.model, seed, o_.expert);
   participant_ = std::make_unique<core::dds::Participant>(o_.dds);
   loop_ = std::make_unique<core::dds::NodeLoop>(*participant_, o_.id, signal_);
   experience_ = participant_->writer<msg::Experience>(core::dds::profile::kExperienceWriter);

@@ -58,6 +58,7 @@ struct ActorNodeOptions {
   core::ExperienceKind experience = core::ExperienceKind::kRollouts;
   core::ActingSpec acting;
   ActorPlace place;
+  ExpertFactory expert;    // the "imitation" behaviour's labeller (actor/behaviour.hpp)
   int max_policy_lag = 0;  // rollouts: chunks beyond the first on one version
   int pacing_window = 8;   // chunks beyond the replay's newest; 0: no pacing
   double pacing_timeout = 1.0;

@@ -74,6 +74,17 @@ CONFIG_ERRORS = [
                  "reinforce:\n  n_steps: 513\n",
                  "launch", ["reinforce.n_steps x envs per actor (fleet.envs_per_actor) is 1050624 steps per rollout"],
                  id="launch-rollout-beyond-the-replay"),
+    # Imitation through the fleet: the expert is built before anything runs (`launch` refuses the
+    # same way, before it starts a process, but after it made the run folder).
+    pytest.param("env: Pendulum-v1\nalgorithm: imitation\nimitation:\n  expert: lqr\n", "train",
+                 ["{file}: imitation.expert: controller lqr: none for Pendulum-v1"], id="train-imitation-expert-the-env-has-not"),
+    pytest.param("env: CartDoublePole-v0\nalgorithm: imitation\nimitation:\n  expert: /nonexistent/expert.bin\n",
+                 "train", ["{file}: imitation.expert: /nonexistent/expert.bin"], id="train-imitation-expert-unreadable"),
+    pytest.param("env: CartDoublePole-v0\nalgorithm: imitation\nimitation:\n  beta: .nan\n", "launch",
+                 ["{file}:4: imitation.beta"], id="launch-imitation-beta-nan"),
+    pytest.param("env: CartPole-v1\nalgorithm: imitation\nimitation:\n  method: dart\n  expert: demo\n  noise: 2\n",
+                 "train", ["imitation.noise is a probability on a discrete action space"],
+                 id="train-imitation-discrete-noise-above-one"),
 ]
 
 

@@ -119,3 +119,29 @@ TEST(VectorEnv, StepAllocatesNothing) {
     EXPECT_EQ(g_allocations.load() - before, 0) << info.id;
   }
 }
+
+TEST(VectorEnv, RestartEndsOneEnvsEpisodeAlone) {
+  auto v = make_vector_env("Pendulum-v1", 2);
+  v->reset(3);
+  const std::vector<float> f(2, 0.5f);
+  for (int t = 0; t < 5; ++t) v->step(std::span<const float>(f));
+  const std::vector<double> other = v->env(1).state();
+  const std::vector<float> before(v->obs().begin(), v->obs().begin() + 3);
+  v->restart(0);
+  EXPECT_EQ(v->env(0).elapsed_steps(), 0);
+  EXPECT_EQ(v->env(1).elapsed_steps(), 5);
+  EXPECT_EQ(v->env(1).state(), other) << "the other env is untouched";
+  std::vector<float> observed(3);
+  v->env(0).observe(observed);
+  EXPECT_TRUE(std::equal(observed.begin(), observed.end(), v->obs().begin())) << "obs() holds the new first observation";
+  EXPECT_FALSE(std::equal(before.begin(), before.end(), v->obs().begin()));
+  // Its next episode counts from the restart: 200 steps to Pendulum's time limit.
+  for (int t = 0; t < 195; ++t) v->step(std::span<const float>(f));
+  EXPECT_TRUE(v->truncated()[1]);
+  EXPECT_FALSE(v->truncated()[0]);
+  for (int t = 0; t < 5; ++t) v->step(std::span<const float>(f));
+  EXPECT_TRUE(v->truncated()[0]);
+  EXPECT_EQ(v->episode_length()[0], 200);
+  EXPECT_THROW(v->restart(2), EnvError);
+  EXPECT_THROW(v->restart(-1), EnvError);
+}

@@ -264,5 +264,7 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"sac_fixed_entropy", "MountainCarContinuous-v0", "sac", "{batch_size: 32, ent_coef: 0.1, target_update_every: 2}"},
         Case{"td3", "Pendulum-v1", "td3", "{batch_size: 32, policy_delay: 2}"},
         Case{"reinforce_discrete", "CartPole-v1", "reinforce", "{}"},
-        Case{"reinforce_continuous", "Pendulum-v1", "reinforce", "{}"}),
+        Case{"reinforce_continuous", "Pendulum-v1", "reinforce", "{}"},
+        Case{"imitation_discrete", "CartPole-v1", "imitation", "{expert: lqr, updates_per_round: 20, batch_size: 16}"},
+        Case{"imitation_continuous", "Pendulum-v1", "imitation", "{expert: mpc, updates_per_round: 20, batch_size: 16}"}),
     [](const ::testing::TestParamInfo<Case>& info) { return info.param.name; });
