@@ -229,8 +229,7 @@ TEST(Reinforce, PolicyGradientMatchesFiniteDifferencesOfTheReferenceLoss) {
         const double expected = -c.learning_rate * pi_grad[i] / (std::abs(pi_grad[i]) + 1e-8);
         EXPECT_NEAR(step[i], expected, 5e-7) << i;
       }
-      // vf_epochs 0: the baseline is untouched.
-      EXPECT_EQ(policy.value_net().params(), before.value_net().params());
+      EXPECT_EQ(policy.value_net().params(), before.value_net().params());  // vf_epochs 0
     }
   }
 }
