@@ -178,8 +178,10 @@ foreach(case "learn-ppo test_learn[ppo] 330" "learn-dqn test_learn[dqn] 330" "is
 endforeach()
 
 # Imitation through the fleet (tests/fleet/test_imitation.py): the expert labels in the actors.
-ddsrl_pytest(fleet_imitation_dagger fleet/test_imitation.py "test_dagger_fleet" 90 DOMAIN 127)
-ddsrl_pytest(fleet_imitation_bc fleet/test_imitation.py "test_bc_fleet" 90 DOMAIN 128)
+# Domains 160 and up: outside 120-149, where a pytest run by hand picks its domain.
+ddsrl_pytest(fleet_imitation_dagger fleet/test_imitation.py "test_dagger_fleet" 90 DOMAIN 160)
+ddsrl_pytest(fleet_imitation_bc fleet/test_imitation.py "test_bc_fleet" 90 DOMAIN 161)
+ddsrl_pytest(fleet_imitation_learner_sigkill fleet/test_imitation.py "test_dagger_learner_sigkill" 90 DOMAIN 162)
 
 # A fleet across three network namespaces over UDP, and the same through a lossy transport.
 ddsrl_pytest(fleet_netns fleet/test_netns.py "test_netns_fleet" 500 DOMAIN 116)

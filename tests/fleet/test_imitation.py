@@ -6,6 +6,9 @@
                      round, and the fleet's evaluation reaches 950 steps of 1000 within 2000 labels
                      (collection episodes cut at 100 steps, imitation.episode_steps)
   test_bc_fleet      the same fleet with behaviour cloning: the expert drives every step; 950 too
+  test_dagger_learner_sigkill  the learner SIGKILLed mid-run restarts from its snapshot with the
+                     whole aggregate (every label taken before the kill is still in it) and the
+                     run's final evaluation reaches 950
 
 Each test runs in its own DDS domain and run name (conftest.py), waits on the launcher's exit
 with a deadline, and leaves no process or /dev/shm file behind.
@@ -14,9 +17,13 @@ By hand: /usr/bin/python3 -m pytest tests/fleet/test_imitation.py --ddsrl build/
 """
 import json
 import os
+import re
+import signal
 import subprocess
 
 import pytest
+
+from conftest import read
 
 
 def check_fleet(f, ddsrl, code, target=950):
@@ -60,3 +67,44 @@ def test_bc_fleet(launch, ddsrl):
     for a in ("actor-0", "actor-1"):
         counters = f.processes[a]["counters"]
         assert counters.get("imitation/expert_fraction") == 1, f"the expert drove every step: {counters}"
+
+
+def learner_snapshots(run_dir):
+    try:
+        names = os.listdir(os.path.join(run_dir, "snapshots"))
+    except OSError:
+        return []
+    return sorted(int(m.group(1)) for m in (re.fullmatch(r"learner-(\d+)\.snap", n) for n in names) if m)
+
+
+def versions(f):
+    return [int(float(r["policy_version"])) for r in f.metrics() if r.get("policy_version")]
+
+
+@pytest.mark.timeout(60)
+def test_dagger_learner_sigkill(launch, wait_for):
+    # A budget of 20000 labels (about 10 s here) with one evaluation at its end, which must
+    # reach 950: the kill lands mid-run.
+    f = launch("ilkill", "cart_double_pole_dagger_fleet.yaml", "--set", "fleet.snapshot_seconds=0.5",
+               "--set", "eval.every=0", "--set", "stop.env_steps=20000")
+    f.wait_ready()
+    wait_for(lambda: max(versions(f) or [0]) >= 5, 30, "version 5")
+    written = max(learner_snapshots(f.dir) or [0])
+    wait_for(lambda: max(learner_snapshots(f.dir) or [0]) > written, 20, "a learner snapshot after version 5")
+    learner = f.pids((b"learner",))
+    assert len(learner) == 1 and f.proc.poll() is None, "the run is going, with one learner"
+    os.kill(learner[0], signal.SIGKILL)
+    line = wait_for(lambda: [x for x in read(os.path.join(f.dir, "learner.log")).splitlines() if "] restored " in x],
+                    30, "the restarted learner's restore")[0]
+    restored_updates = int(re.search(r"(\d+) updates\)", line).group(1))
+    assert restored_updates > 0, line
+    code = f.finish(45)
+    print(json.dumps(f.summary))
+    assert code == 0, f"the run meets its target after the restart (exit {code}: {f.summary.get('reason')})"
+    assert f.summary["restarts"]["learner"] == 1, f.summary["restarts"]
+    assert f.summary.get("eval_mean", 0) >= 950, f.summary
+    counters = f.processes["learner-0"]["counters"]
+    assert counters["epoch"] == 1 and counters["updates"] > restored_updates, counters
+    # The aggregate came back whole: it holds every label the learner ever took (those of the
+    # restored updates and every one since), not only those after the restart.
+    assert counters["train/samples"] == counters["consumed_steps"] == 100 * counters["updates"], counters
