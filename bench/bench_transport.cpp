@@ -98,9 +98,9 @@ int run_writer(const TransportArgs& a) {
       source.next(chunk);
       chunk.chunk_number(sent + failed);
       chunk.policy_version(now_ns());  // the benchmark's send time
-      if (writer.write(chunk, Clock::now() + std::chrono::seconds(5))) {
+      if (writer.write(chunk, std::min(end, Clock::now() + std::chrono::seconds(5)))) {
         ++sent;
-      } else {
+      } else if (Clock::now() < end) {
         ++failed;
       }
     }
@@ -113,12 +113,37 @@ int run_writer(const TransportArgs& a) {
   } else {
     core::dds::Participant p(participant_options(a, a.run, "bench-writer", "actor"));
     auto w = p.writer<msg::Experience>(core::dds::profile::kExperienceWriter);
+    // Paced as an actor paces itself (actor/node): at most `pace` chunks beyond the newest the
+    // replay says it took in (ReplayProgress).
+    core::dds::Signal signal;
+    std::unique_ptr<core::dds::Reader<msg::ReplayProgress>> progress;
+    if (a.pace > 0) progress = p.reader<msg::ReplayProgress>(core::dds::profile::kStatusReader, &signal);
     struct Adapter {
+      const TransportArgs& a;
       core::dds::Writer<msg::Experience>& w;
+      core::dds::Reader<msg::ReplayProgress>* progress;
+      core::dds::Signal& signal;
+      std::int64_t taken = -1;
+      std::uint64_t seen = 0;
       bool wait_for_reader(Clock::time_point d) { return w.wait_for_matched(1, d); }
-      bool write(const msg::Experience& c, Clock::time_point d) { return w.write(c, d); }
+      bool write(const msg::Experience& c, Clock::time_point d) {
+        while (progress != nullptr) {
+          msg::ReplayProgress m;
+          while (progress->take(m)) {
+            for (const core::ChunkHeader& h : core::dds::wire::positions_of(m)) {
+              if (h.actor == static_cast<std::uint32_t>(a.index) && h.incarnation == 1) {
+                taken = std::max(taken, static_cast<std::int64_t>(h.chunk_number));
+              }
+            }
+          }
+          if (static_cast<std::int64_t>(c.chunk_number()) - 1 - taken < a.pace) break;
+          if (Clock::now() >= d) return false;
+          signal.wait_until(seen, std::min(d, Clock::now() + std::chrono::milliseconds(5)));
+        }
+        return w.write(c, d);
+      }
       bool wait_for_acknowledgments(Clock::time_point d) { return w.wait_for_acknowledgments(d); }
-    } adapter{*w};
+    } adapter{a, *w, progress.get(), signal};
     publish_for(adapter);
   }
   std::ofstream(a.out) << json{{"sent", sent}, {"failed", failed}, {"first_ns", first}, {"done_ns", done}}.dump();
@@ -200,8 +225,12 @@ class Bench {
                                   a_.config, "--chunk-steps", std::to_string(c_.fleet.chunk_steps), "--seconds",
                                   std::to_string(a_.seconds), "--out", out, "--start-ns", std::to_string(start_ns_)};
     if (!a_.security.empty()) args.insert(args.end(), {"--security", a_.security});
+    // Into a replay process, the writers pace themselves as the config's actors do.
+    if (mode == "replay" || mode == "intake") args.insert(args.end(), {"--pace", std::to_string(pacing_window())});
     return args;
   }
+
+  int pacing_window() const { return a_.pacing_window >= 0 ? a_.pacing_window : c_.fleet.pacing_window; }
 
   // The replay's expectation of this config's chunks in `partition`.
   core::ChunkExpectation expectation(const std::string& partition) const {
@@ -216,7 +245,7 @@ class Bench {
     std::vector<std::unique_ptr<launcher::ChildProcess>> writers;
     for (int i = 0; i < a_.writers; ++i) {
       writers.push_back(std::make_unique<launcher::ChildProcess>(
-          child_args("writer", mode == "raw" ? "raw" : "layer", partition, i, file(mode, i, ".json")), file(mode, i, ".log")));
+          child_args("writer", mode, partition, i, file(mode, i, ".json")), file(mode, i, ".log")));
     }
     return writers;
   }
@@ -403,6 +432,7 @@ class Bench {
     double last_count = -1;
     auto changed = Clock::now();
     while (Clock::now() < hard_deadline && Clock::now() - changed < std::chrono::seconds(2)) {
+      if (mode == "replay") serve();  // what the rate limiter holds back goes in as batches go out
       take_status();
       if (counter("chunks") + counter("rejected") >= static_cast<double>(r.sent)) break;
       if (counter("chunks") != last_count) {
@@ -525,7 +555,7 @@ int run_bench_transport(TransportArgs a) {
   const json params = bench.parameters();
   json out = {{"qos", a.qos}, {"security", a.security}, {"config", a.config}, {"env", c.env_id},
               {"writers", a.writers}, {"chunk_steps", c.fleet.chunk_steps}, {"transitions_per_chunk", steps_per_chunk},
-              {"seconds", a.seconds}};
+              {"seconds", a.seconds}, {"pacing_window", a.pacing_window >= 0 ? a.pacing_window : c.fleet.pacing_window}};
   std::map<std::string, double> rate;
   for (const Result& r : results) {
     out[r.mode] = r.to_json();

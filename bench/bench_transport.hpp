@@ -11,6 +11,8 @@
 //           what the replay takes in when sampling paces it;
 //   intake  the same replay process with its rate limiter's ratio out of the way
 //           (samples_per_insert 1e-6) and no learner: the replay's intake alone.
+// Writers into a replay process pace themselves as the config's actors do (fleet.pacing_window
+// chunks beyond the newest the replay reports taken in); into this process they do not.
 // Then the config's model as Parameters to R reader processes (the actors' view) at a steady
 // rate. It reports chunks/s, transitions/s, MB/s, loss and latency p50/p99: send to take on the
 // clock the processes share (raw, layer), and for the replay process its own intake latency
@@ -30,6 +32,8 @@ struct TransportArgs {
                             // as the role it stands for; the raw mode is then skipped
   std::vector<std::string> modes{"raw", "layer", "replay", "intake"};
   int writers = 4;
+  int pacing_window = -1;   // into a replay process: chunks a writer keeps beyond what the replay
+                            // took in, as actors do; -1: the config's fleet.pacing_window; 0: none
   double seconds = 3;       // each writer publishes this long
   int param_readers = 4;
   double param_hz = 100;
@@ -38,6 +42,7 @@ struct TransportArgs {
   // A child of the benchmark (hidden options): "writer" or "param-reader".
   std::string child, mode, run, out;
   int index = 0;
+  int pace = 0;                // writers: the pacing window (0: none)
   std::uint64_t start_ns = 0;  // writers: when to begin (steady clock, ns)
 };
 

@@ -36,6 +36,9 @@ void add_bench_commands(CLI::App& app, int& exit_code) {
   t->add_option("--security", a->security, "DDS Security keystore (ddsrl security init); skips the raw mode")
       ->check(CLI::ExistingDirectory);
   t->add_option("--writers", a->writers, "writer processes")->capture_default_str()->check(CLI::Range(1, 64));
+  t->add_option("--pacing-window", a->pacing_window,
+                "into a replay process, chunks each writer keeps beyond what it took in, as actors do (default: the config's fleet.pacing_window; 0: no pacing)")
+      ->check(CLI::Range(0, 1 << 16));
   t->add_option("--config", a->config, "off-policy run config or preset whose actors' chunks and replay tables to use (default: cartpole_dqn)")
       ->transform(config_file());
   t->add_option("--chunk-steps", a->chunk_steps, "vector steps per chunk (default: the config's fleet.chunk_steps)")
@@ -62,6 +65,7 @@ void add_bench_commands(CLI::App& app, int& exit_code) {
   t->add_option("--run", a->run)->group("");
   t->add_option("--out", a->out)->group("");
   t->add_option("--start-ns", a->start_ns)->group("");
+  t->add_option("--pace", a->pace)->group("");
   t->callback([a, &exit_code] { exit_code = bench::run_bench_transport(*a); });
 
   auto w = std::make_shared<bench::WireBenchArgs>();

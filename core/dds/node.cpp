@@ -148,7 +148,7 @@ int NodeLoop::run(NodeWork& work) {
     if (handshake_stalled(work)) return kExitHandshakeStalled;
     if (busy) continue;
     const auto from = Clock::now();
-    signal_.wait_until(seen, from + std::chrono::milliseconds(50));
+    signal_.wait_until(seen, std::min(from + std::chrono::milliseconds(50), work.wake_by()));
     waited_ += std::chrono::duration<double>(Clock::now() - from).count();
   }
   if (link_.stop_from()) {

@@ -98,6 +98,10 @@ class NodeWork {
   // gives up after about 200 ms and is retried on the next step). Returns true when more work
   // is ready at once, false to let the loop sleep until data arrives (at most 50 ms).
   virtual bool step() = 0;
+  // When the loop must run step() again even if no data arrives (work that is due by then,
+  // such as a message held back by a rate bound); the loop sleeps until the earlier of this
+  // and 50 ms. Default: no such work.
+  virtual std::chrono::steady_clock::time_point wake_by() const { return std::chrono::steady_clock::time_point::max(); }
   // The state heartbeats report: "starting" until the role can do its job, then "ready".
   virtual std::string state() const = 0;
   // The role's part of a heartbeat (counters, env steps, returns, versions).

@@ -98,7 +98,7 @@ void ReplayService::publish_progress() {
   // Often enough that an actor's window of a few chunks never runs dry while the replay keeps
   // up; rarely enough to cost nothing (at most 500 small samples a second).
   const auto now = Clock::now();
-  if (now - progress_sent_ < (progress_changed_ ? std::chrono::milliseconds(2) : kProgressEvery)) return;
+  if (now - progress_sent_ < (progress_changed_ ? std::chrono::duration_cast<Clock::duration>(kProgressMinInterval) : kProgressEvery)) return;
   msg::ReplayProgress p;
   core::dds::stamp(options_.id, p);
   p.sequence_number(progress_sequence_++);

@@ -71,6 +71,8 @@ struct ReplayServiceOptions {
 
 class ReplayService final : public core::dds::NodeWork {
   using Clock = std::chrono::steady_clock;
+  // ReplayProgress goes out at most this often while it changes (at most 500 samples/s).
+  static constexpr std::chrono::milliseconds kProgressMinInterval{2};
 
  public:
   // Creates the participant and the tables. Throws DdsError or std::invalid_argument.
@@ -83,6 +85,10 @@ class ReplayService final : public core::dds::NodeWork {
   // core::dds::NodeWork.
   bool step() override;
   std::string state() const override { return "ready"; }
+  // New progress is due: actors that paced themselves wait for it (publish_progress).
+  Clock::time_point wake_by() const override {
+    return progress_changed_ ? progress_sent_ + kProgressMinInterval : Clock::time_point::max();
+  }
   void fill_status(msg::Status& status) override;
   std::string checkpoint(const std::string& path) override;
   void finish() override;

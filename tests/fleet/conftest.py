@@ -12,6 +12,7 @@ launcher's stderr; the run folders (logs, metrics.csv, status.json) stay in the 
 import fcntl
 import json
 import os
+import re
 import signal
 import subprocess
 import threading
@@ -42,6 +43,20 @@ def read(path):
             return f.read()
     except OSError:
         return ""
+
+
+def learner_snapshots(run_dir):
+    """Sequence numbers of the learner's snapshots on disk, oldest first."""
+    try:
+        names = os.listdir(os.path.join(run_dir, "snapshots"))
+    except OSError:
+        return []
+    return sorted(int(m.group(1)) for m in (re.fullmatch(r"learner-(\d+)\.snap", n) for n in names) if m)
+
+
+def policy_versions(fleet):
+    """The policy versions of a fleet's metrics rows, in order."""
+    return [int(float(r["policy_version"])) for r in fleet.metrics() if r.get("policy_version")]
 
 
 def run_processes(run, roles=ROLES):

@@ -23,7 +23,7 @@ import subprocess
 
 import pytest
 
-from conftest import read
+from conftest import learner_snapshots, policy_versions, read
 
 
 def check_fleet(f, ddsrl, code, target=950):
@@ -69,16 +69,8 @@ def test_bc_fleet(launch, ddsrl):
         assert counters.get("imitation/expert_fraction") == 1, f"the expert drove every step: {counters}"
 
 
-def learner_snapshots(run_dir):
-    try:
-        names = os.listdir(os.path.join(run_dir, "snapshots"))
-    except OSError:
-        return []
-    return sorted(int(m.group(1)) for m in (re.fullmatch(r"learner-(\d+)\.snap", n) for n in names) if m)
 
 
-def versions(f):
-    return [int(float(r["policy_version"])) for r in f.metrics() if r.get("policy_version")]
 
 
 @pytest.mark.timeout(60)
@@ -88,7 +80,7 @@ def test_dagger_learner_sigkill(launch, wait_for):
     f = launch("ilkill", "cart_double_pole_dagger_fleet.yaml", "--set", "fleet.snapshot_seconds=0.5",
                "--set", "eval.every=0", "--set", "stop.env_steps=20000")
     f.wait_ready()
-    wait_for(lambda: max(versions(f) or [0]) >= 5, 30, "version 5")
+    wait_for(lambda: max(policy_versions(f) or [0]) >= 5, 30, "version 5")
     written = max(learner_snapshots(f.dir) or [0])
     wait_for(lambda: max(learner_snapshots(f.dir) or [0]) > written, 20, "a learner snapshot after version 5")
     learner = f.pids((b"learner",))

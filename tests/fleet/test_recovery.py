@@ -24,24 +24,15 @@ import subprocess
 
 import pytest
 
-from conftest import read
+from conftest import learner_snapshots, policy_versions, read
 
 
 def steps(f):
     return max([int(float(r["env_steps"])) for r in f.metrics() if r.get("env_steps")] or [0])
 
 
-def snapshots(run_dir):
-    """Sequence numbers of the learner's snapshots on disk."""
-    try:
-        names = os.listdir(os.path.join(run_dir, "snapshots"))
-    except OSError:
-        return []
-    return sorted(int(m.group(1)) for m in (re.fullmatch(r"learner-(\d+)\.snap", n) for n in names) if m)
 
 
-def versions(f):
-    return [int(float(r["policy_version"])) for r in f.metrics() if r.get("policy_version")]
 
 
 def restored_lines(run_dir):
@@ -59,12 +50,12 @@ def test_learner_sigkill(launch, wait_for, algorithm):
     f.wait_ready()
     # Killed once a periodic snapshot holds some training: one written after version 5 was out
     # (DQN's first snapshots come before its first update, at learning_starts).
-    wait_for(lambda: max(versions(f) or [0]) >= 5, 90, "version 5")
-    written = max(snapshots(f.dir) or [0])
-    wait_for(lambda: max(snapshots(f.dir) or [0]) > written, 30, "a periodic learner snapshot after version 5")
+    wait_for(lambda: max(policy_versions(f) or [0]) >= 5, 90, "version 5")
+    written = max(learner_snapshots(f.dir) or [0])
+    wait_for(lambda: max(learner_snapshots(f.dir) or [0]) > written, 30, "a periodic learner snapshot after version 5")
     learner = f.pids((b"learner",))
     assert len(learner) == 1 and f.proc.poll() is None, "the run is going, with one learner"
-    before = max(versions(f))
+    before = max(policy_versions(f))
     os.kill(learner[0], signal.SIGKILL)
     line = wait_for(lambda: restored_lines(f.dir), 60, "the restarted learner's restore")[0]
     print(line)
@@ -74,7 +65,7 @@ def test_learner_sigkill(launch, wait_for, algorithm):
     assert code == 0, f"the run meets its target after the restart (exit {code}: {f.summary.get('reason')})"
     assert f.summary["target_reached"] is True
     assert f.summary["restarts"]["learner"] == 1, f.summary["restarts"]
-    after = versions(f)
+    after = policy_versions(f)
     assert all(a <= b for a, b in zip(after, after[1:])), f"the launcher's versions never went back: {after}"
     assert f.summary["policy_version"] > before, f"versions rose past {before}: {f.summary['policy_version']}"
     learner_counters = f.processes["learner-0"]["counters"]
@@ -109,7 +100,7 @@ def test_resume(launch, fleet, ddsrl, wait_for):
     f = launch("resume", "cartpole_ppo.yaml", "--actors", "3", "--set", "fleet.snapshot_seconds=1",
                "--set", "eval.every=0", "--set", "stop.env_steps=150000")
     f.wait_ready()
-    wait_for(lambda: max(snapshots(f.dir) or [0]) >= 3 and steps(f) >= 30000, 120, "30000 env steps and snapshots")
+    wait_for(lambda: max(learner_snapshots(f.dir) or [0]) >= 3 and steps(f) >= 30000, 120, "30000 env steps and snapshots")
     assert f.proc.poll() is None, f"the run is still going: {f.stderr()[-500:]}"
     # Power loss: the launcher and every child at once.
     pids = f.pids((b"replay", b"learner", b"actor", b"launch"))
@@ -118,7 +109,7 @@ def test_resume(launch, fleet, ddsrl, wait_for):
     f.proc.wait()
     wait_for(lambda: not f.pids((b"replay", b"learner", b"actor", b"launch")), 30, "every process of the run gone")
     rows = f.metrics()
-    steps_before, version_before = steps(f), max(versions(f))
+    steps_before, version_before = steps(f), max(policy_versions(f))
     r = resumed(ddsrl, f)
     fleet.append(r)
     code = r.finish(300)
@@ -144,7 +135,7 @@ def test_crash_mid_snapshot(launch, ddsrl, domain, configs, tmp_path, monkeypatc
         alone = subprocess.Popen([ddsrl, "learner", config, "--run", f"probe-{os.getpid()}", "--domain", str(domain),
                                   "--snapshots", os.path.join(probe, "snapshots")], stdout=log, stderr=log)
     try:
-        wait_for(lambda: snapshots(probe) == [1], 60, "the probe learner's first snapshot")
+        wait_for(lambda: learner_snapshots(probe) == [1], 60, "the probe learner's first snapshot")
     finally:
         alone.send_signal(signal.SIGINT)
         alone.wait(timeout=30)
