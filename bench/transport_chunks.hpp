@@ -27,9 +27,6 @@ class ChunkSource {
   // caller numbers the chunks). Reuses the arrays' capacity.
   void next(msg::Experience& out);
 
-  // Env steps in one chunk (transitions, once the replay has built them).
-  int steps_per_chunk() const { return chunk_steps_ * static_cast<int>(envs_.size()); }
-
  private:
   std::vector<std::unique_ptr<envs::Env>> envs_;
   int chunk_steps_;

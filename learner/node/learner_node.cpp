@@ -156,6 +156,11 @@ void LearnerNode::watch_replay() {
     if (replay_ && *replay_ != replay && requested_) {
       replay_ = replay;
       reissue("the replay restarted");
+      // Its progress can arrive before its request reader has matched ours, and what we ask
+      // before that is lost: until the new replay's first reply, ask again soon, as at start
+      // (it once waited the 30 s timeout here).
+      answered_ = false;
+      first_reply_wait_ = std::chrono::seconds(1);
     }
     replay_ = replay;
   }
@@ -225,7 +230,7 @@ bool LearnerNode::step() {
     ++rejected_["unrequested_reply"];
     return true;
   }
-  if (!answered_) core::log::info() << "first reply after " << loop_->seconds() << " s";
+  if (!answered_) core::log::info() << "first reply of this replay after " << loop_->seconds() << " s";
   answered_ = true;
   if (kind_ == core::ExperienceKind::kRollouts) {
     rollout_reply(reply);

@@ -147,7 +147,7 @@ class LearnerNode final : public core::dds::NodeWork {
   std::chrono::steady_clock::time_point next_snapshot_{};
   std::uint64_t snapshots_written_ = 0, snapshot_failures_ = 0;
   double snapshot_ms_ = 0;  // the last one's
-  bool requested_ = false, answered_ = false;  // answered_: a reply came in this life
+  bool requested_ = false, answered_ = false;  // answered_: a reply came from this replay's life
   std::chrono::steady_clock::time_point issued_at_{};
   std::chrono::steady_clock::time_point last_update_{};  // or the first request, before any
   std::chrono::steady_clock::duration first_reply_wait_ = std::chrono::seconds(1);

@@ -25,6 +25,7 @@ and checks that nothing of them remains: no process, no abandoned Fast DDS file 
 By hand: /usr/bin/python3 -m pytest tests/fleet/test_fleet.py::test_sigint --ddsrl build/ddsrl
 """
 import json
+import math
 import os
 import signal
 import subprocess
@@ -180,7 +181,12 @@ def test_shared_statistics(launch, ddsrl):
     evaluation = subprocess.run([ddsrl, "eval", os.path.join(f.dir, "policy.bin"), "--json"], capture_output=True,
                                 text=True, timeout=120)
     again = json.loads(evaluation.stdout.strip().splitlines()[-1])
-    assert again["eval_mean"] >= -120, f"ddsrl eval of the saved policy: {again['eval_mean']}"
+    # Other episodes than the fleet's evaluation, so within noise of it: 3 standard errors (one
+    # CI run evaluated -99.35 +- 46.6 and then -127.35); a policy without the learner's
+    # observation statistics scores -500, the episode limit.
+    se = f.summary["eval_std"] / math.sqrt(f.summary["eval_episodes"])
+    bound = min(-120, f.summary["eval_mean"] - 3 * se)
+    assert again["eval_mean"] >= bound, f"ddsrl eval of the saved policy: {again['eval_mean']} (bound {bound:.1f})"
 
 
 @pytest.mark.timeout(300)

@@ -193,7 +193,10 @@ def test_replay_killed_twice(launch, ddsrl, domain, wait_for, when):
         nonlocal owed
         owed = life0["steps"] - c.get("restored_steps", 0)
         if when == "mid_resend":
-            return c if 0 < c.get("redelivered_steps", 0) < owed / 2 else None
+            # Anything short of all: since the replay takes in a batch of chunks per step, a
+            # resend of 8k steps takes about 1.5 s (paced by the learner's sampling), three
+            # heartbeats, and the first half of it could fall between two.
+            return c if 0 < c.get("redelivered_steps", 0) < 0.9 * owed else None
         return c if c.get("steps", 0) > life0["steps"] else None
     life1 = wait_for(life1_due, 90, f"the restarted replay, {when}")
     print("life 1 killed at", json.dumps({k: life1.get(k) for k in ("steps", "restored_steps", "redelivered_steps")}))
