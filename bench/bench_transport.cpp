@@ -13,6 +13,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -28,6 +29,7 @@
 #include "experiment/roles.hpp"
 #include "experiment/run_config.hpp"
 #include "launcher/child_process.hpp"
+#include "launcher/run_registry.hpp"
 #include "launcher/shm_cleanup.hpp"
 
 namespace ddsrl::bench {
@@ -210,12 +212,16 @@ class Bench {
     if (mkdtemp(tmpl) == nullptr) throw std::runtime_error("mkdtemp failed");
     tmp_ = tmpl;
     exe_ = fs::read_symlink("/proc/self/exe").string();
+    // Registered as a launcher registers its run: if this process is SIGKILLed, the next
+    // launch or `ddsrl clean` removes what its participants left in /dev/shm.
+    registry_.record(run_, domain_, {});
   }
   ~Bench() {
     std::error_code ec;
     fs::remove_all(tmp_, ec);
     // Port files of this benchmark's domain that Fast DDS leaves behind (see shm_cleanup).
-    launcher::remove_abandoned_fastdds_files({}, domain_);
+    launcher::remove_abandoned_fastdds_files(seen_locked_, domain_);
+    registry_.forget(run_);
   }
 
   std::vector<std::string> child_args(const std::string& child, const std::string& mode, const std::string& partition,
@@ -271,12 +277,26 @@ class Bench {
     for (auto& w : children) gone = w->poll() && gone;
     return gone;
   }
-  static void kill_all(std::vector<std::unique_ptr<launcher::ChildProcess>>& children) {
+  // SIGKILLs and reaps `children`, noting first the Fast DDS files they hold: a SIGKILLed
+  // participant leaves its segments, which ~Bench then removes (launcher/shm_cleanup).
+  void kill_all(std::vector<std::unique_ptr<launcher::ChildProcess>>& children) {
+    std::set<pid_t> pids;
+    for (auto& w : children) {
+      if (!w->poll()) pids.insert(w->pid());
+    }
+    seen_locked_.merge(launcher::shm_files_locked_by(pids));
     for (auto& w : children) {
       w->signal(SIGKILL);
       while (!w->poll()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
   }
+  // Kills and reaps `children` however the scope ends (an error, a stop), so that none holds
+  // Fast DDS files when ~Bench removes them.
+  struct Reaped {
+    Bench& bench;
+    std::vector<std::unique_ptr<launcher::ChildProcess>>& children;
+    ~Reaped() { bench.kill_all(children); }
+  };
 
   // raw and layer: this process is the reader.
   Result in_process(const std::string& mode) {
@@ -295,6 +315,7 @@ class Bench {
     }
     const core::ChunkExpectation expect = expectation(partition);
     auto writers = start_writers(mode, partition);
+    const Reaped reaped_writers{*this, writers};
     msg::Experience chunk;
     Clock::time_point first{}, last{};
     std::uint64_t seen = 0;
@@ -312,7 +333,7 @@ class Bench {
       }
       r.transitions += c.reward().size();
     };
-    while (Clock::now() < hard_deadline) {
+    while (Clock::now() < hard_deadline && !core::stop_requested()) {
       bool got = false;
       if (raw) {
         while (raw->take(chunk)) {
@@ -338,6 +359,7 @@ class Bench {
       }
     }
     kill_all(writers);
+    if (core::stop_requested()) return r;  // interrupted: the writers may have left no result
     std::uint64_t first_ns = 0, done_ns = 0;
     collect_writers(mode, r, first_ns, done_ns);
     r.seconds = std::chrono::duration<double>(last - first).count();
@@ -357,6 +379,7 @@ class Bench {
     if (!a_.security.empty()) argv.insert(argv.end(), {"--security", a_.security});
     std::vector<std::unique_ptr<launcher::ChildProcess>> service;
     service.push_back(std::make_unique<launcher::ChildProcess>(argv, file(mode + "-replay", 0, ".log")));
+    const Reaped reaped_service{*this, service};
 
     // Status as the launcher reads it; requests as the learner makes them (with a keystore,
     // each under the identity whose permissions allow it).
@@ -391,9 +414,8 @@ class Bench {
     }
     if (!ready) throw std::runtime_error("the replay process was not ready within 30 s; its log: " + file(mode + "-replay", 0, ".log"));
 
-    const experiment::RunConfig& c = c_;
-    const core::ReplaySpec spec = c.algorithm->replay();
-    const std::string table = experiment::replay_options(c, experiment::FleetArgs{}).tables.at(0).name;
+    const core::ReplaySpec spec = c_.algorithm->replay();
+    const std::string table = experiment::replay_options(c_, experiment::FleetArgs{}).tables.at(0).name;
     std::uint64_t next_request = 0, answered = 0;
     const auto ask = [&] {
       msg::SampleRequest q;
@@ -407,9 +429,10 @@ class Bench {
       requests->write(q, Clock::now() + std::chrono::seconds(1));
     };
     if (mode == "replay") {
-      for (int i = 0; i < c.fleet.inflight; ++i) ask();
+      for (int i = 0; i < c_.fleet.inflight; ++i) ask();
     }
     auto writers = start_writers(mode, partition);
+    const Reaped reaped_writers{*this, writers};
     msg::SampleReply reply;
     const auto serve = [&] {
       while (replies->take(reply)) {
@@ -419,19 +442,20 @@ class Bench {
       }
     };
     const auto hard_deadline = Clock::now() + std::chrono::milliseconds(static_cast<long>((a_.seconds + 60) * 1000));
-    while (!all_exited(writers) && Clock::now() < hard_deadline) {
+    while (!all_exited(writers) && Clock::now() < hard_deadline && !core::stop_requested()) {
       if (mode == "replay") serve();
       take_status();
       signal.wait_until(seen, Clock::now() + std::chrono::milliseconds(20));
     }
     kill_all(writers);
+    if (core::stop_requested()) return r;  // interrupted: the writers may have left no result
     std::uint64_t first_ns = 0, done_ns = 0;
     collect_writers(mode, r, first_ns, done_ns);
     // Every chunk was acknowledged, so it is in the replay's reader: wait until its Status has
     // counted them all (or stopped counting: the rest is lost).
     double last_count = -1;
     auto changed = Clock::now();
-    while (Clock::now() < hard_deadline && Clock::now() - changed < std::chrono::seconds(2)) {
+    while (Clock::now() < hard_deadline && Clock::now() - changed < std::chrono::seconds(2) && !core::stop_requested()) {
       if (mode == "replay") serve();  // what the rate limiter holds back goes in as batches go out
       take_status();
       if (counter("chunks") + counter("rejected") >= static_cast<double>(r.sent)) break;
@@ -474,6 +498,7 @@ class Bench {
     core::dds::Participant p(participant_options(a_, partition, "bench-learner", "learner"));
     auto writer = p.writer<msg::Parameters>(core::dds::profile::kParametersWriter);
     std::vector<std::unique_ptr<launcher::ChildProcess>> readers;
+    const Reaped reaped_readers{*this, readers};
     for (int i = 0; i < a_.param_readers; ++i) {
       readers.push_back(std::make_unique<launcher::ChildProcess>(child_args("param-reader", "layer", partition, i, file("param", i, ".json")),
                                                                  file("param", i, ".log")));
@@ -528,6 +553,8 @@ class Bench {
   experiment::RunConfig c_;
   std::string run_, tmp_, exe_;
   int domain_ = 0;
+  launcher::RunRegistry registry_;
+  std::set<std::string> seen_locked_;  // Fast DDS files the children held when killed
   std::uint64_t start_ns_ = 0;  // when the writers of the current mode begin
 };
 
@@ -551,6 +578,12 @@ int run_bench_transport(TransportArgs a) {
     // The raw pair's topic is in no role's permissions: with security it is not measured.
     if (mode == "raw" && !a.security.empty()) continue;
     results.push_back(bench.experience(mode));
+    if (core::stop_requested()) break;
+  }
+  // SIGINT or SIGTERM: what was measured so far is not a result.
+  if (core::stop_requested()) {
+    std::cerr << "ddsrl bench transport: interrupted (signal " << core::stop_signal() << "); no result\n";
+    return 128 + core::stop_signal();
   }
   const json params = bench.parameters();
   json out = {{"qos", a.qos}, {"security", a.security}, {"config", a.config}, {"env", c.env_id},

@@ -486,22 +486,13 @@ std::chrono::system_clock::time_point sent_at(const fdds::SampleInfo& info) {
 
 template <class T>
 bool Reader<T>::take(T& out) {
-  std::chrono::system_clock::time_point ignored;
-  return take(out, ignored);
-}
-
-template <class T>
-bool Reader<T>::take(T& out, std::chrono::system_clock::time_point& sent) {
   fdds::SampleInfo info;
   // Skip disposals and unregistrations (no data) until a valid sample or none is left.
   while (impl_->reader->take_next_sample(&out, &info) == ReturnCode_t::RETCODE_OK) {
-    if (!info.valid_data) continue;
-    sent = sent_at(info);
-    return true;
+    if (info.valid_data) return true;
   }
   return false;
 }
-
 
 template <class T>
 std::size_t Reader<T>::take_each(std::size_t max, const std::function<void(T&, std::chrono::system_clock::time_point)>& each) {

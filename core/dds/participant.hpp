@@ -167,12 +167,10 @@ class Reader {
   // Takes the oldest unread sample into `out`; returns false (and leaves `out` alone) when
   // there is none. Never blocks. Thread-safe.
   bool take(T& out);
-  // The same, and `sent` becomes the writer's source timestamp of the sample (the system clock
-  // of the writer's host: comparable with this host's system clock only where they are synced).
-  bool take(T& out, std::chrono::system_clock::time_point& sent);
   // Takes up to `max` samples at once (one lock of the reader's history instead of one per
   // sample, which the transport's threads contend for) and calls `each(sample, sent)` on every
-  // valid one in order, `sent` as above. The samples are the reader's own, lent for the call:
+  // valid one in order, `sent` the writer's source timestamp of the sample (the system clock of
+  // the writer's host: comparable with this host's only where their clocks are synced). The samples are the reader's own, lent for the call:
   // `each` may modify or move from them and must not keep references. Returns how many samples
   // it took (valid or not). An exception from `each` propagates after the loan is returned;
   // the samples it had not reached are lost. Thread-safe.

@@ -72,9 +72,7 @@ bool ReplayService::step() {
     }
     admit(std::move(request));
   }
-  insert_pending();
-  const bool more = take_experience();
-  insert_pending();
+  const bool more = take_experience();  // what is pending, then each chunk as it is taken
   serve_requests();
   if (sequencer_.resyncing() && first_chunk_ != Clock::time_point{} && Clock::now() - first_chunk_ > kResync) {
     sequencer_.end_resync();
