@@ -12,6 +12,7 @@ add_library(ddsrl_core STATIC
   experience.cpp
   chunk_validator.cpp
   transition.cpp
+  replay_shards.cpp
   policy_file.cpp
   obs_normalizer.cpp
   signals.cpp

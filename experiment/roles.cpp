@@ -37,6 +37,7 @@ replay::ReplayServiceOptions replay_options(const RunConfig& c, const FleetArgs&
   o.run_folder = run_folder(a);
   o.snapshot_dir = a.snapshot_dir;
   o.snapshot_seconds = c.fleet.snapshot_seconds;
+  o.shards = c.fleet.replay_shards;
   o.expect.run = a.run;
   o.expect.obs_dim = p.network.obs_dim;
   o.expect.action_dim = p.network.discrete ? 1 : p.network.action_dim;
@@ -54,8 +55,18 @@ replay::ReplayServiceOptions replay_options(const RunConfig& c, const FleetArgs&
     o.expect.action_low = p.action_low;
     o.expect.action_high = p.action_high;
   }
-  // The learner keeps `inflight` whole batches waiting: the buffer must admit them all.
+  // The learner keeps `inflight` whole batches waiting: the buffer must admit them all (a
+  // shard's part of a batch is at most the batch).
   o.tables.push_back(table_options(c, c.fleet.inflight + 1));
+  // A shard holds its share of the buffer and starts sampling at its share of the warm-up, so
+  // R shards hold what one replay would and the learner starts when one replay would.
+  const auto share = [&](auto n) {
+    const auto r = static_cast<decltype(n)>(o.shards);
+    return (n + r - 1) / r;
+  };
+  o.tables.back().capacity = share(o.tables.back().capacity);
+  o.tables.back().rate_limiter.min_size_to_sample = share(o.tables.back().rate_limiter.min_size_to_sample);
+  o.tables.back().seed += a.index;  // each shard samples its own stream
   const core::ReplaySpec r = c.algorithm->replay();
   o.n_step = r.n_step;
   o.gamma = r.gamma;
@@ -72,6 +83,7 @@ learner::LearnerNodeOptions learner_options(const RunConfig& c, const FleetArgs&
   o.seed = c.seed;
   o.publish_every = c.fleet.publish_every;
   o.inflight = c.fleet.inflight;
+  o.replay_shards = c.fleet.replay_shards;
   o.chunks_per_update = c.fleet.actors;
   o.max_policy_lag = c.fleet.max_policy_lag;
   o.checkpoint_metadata = policy_metadata(c, 0);
@@ -105,6 +117,7 @@ actor::ActorNodeOptions actor_options(const RunConfig& c, const FleetArgs& a) {
   o.max_policy_lag = c.fleet.max_policy_lag;
   o.pacing_window = c.fleet.pacing_window;
   o.pacing_timeout = c.fleet.pacing_timeout;
+  o.replay_shards = c.fleet.replay_shards;
   return o;
 }
 

@@ -1,8 +1,8 @@
 #include "experiment/run_config.hpp"
 
 #include "core/chunk_validator.hpp"
-
 #include "core/config.hpp"
+#include "core/replay_shards.hpp"
 #include "envs/registry.hpp"
 
 namespace ddsrl::experiment {
@@ -61,6 +61,12 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   fc.pacing_timeout = f.number("pacing_timeout", fc.pacing_timeout, 0.01, 3600);
   fc.stall_seconds = f.number("stall_seconds", fc.stall_seconds, 1, 86400);
   fc.snapshot_seconds = f.number("snapshot_seconds", fc.snapshot_seconds, 0, 86400);
+  fc.replay_shards = static_cast<int>(f.integer("replay_shards", 1, 1, core::kMaxReplayShards));
+  if (fc.replay_shards > fc.actors) {
+    throw core::ConfigError(c.path + ": fleet.replay_shards is " + std::to_string(fc.replay_shards) + " but fleet.actors " +
+                            std::to_string(fc.actors) + ": actor i feeds shard i mod replay_shards, so a shard beyond " +
+                            "the actors would never hold anything");
+  }
   // An off-policy actor's chunk is chunk_steps vector steps of its envs: one longer than the
   // replay takes in (core::ChunkExpectation) would be built, sent and always refused.
   const long max_chunk = core::ChunkExpectation{}.max_steps;

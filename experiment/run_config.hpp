@@ -35,6 +35,11 @@ struct FleetConfig {
   // Replay and learner snapshot this often (0: only on SIGTERM and Control). 5 s: a learner
   // killed loses at most 5 s of updates, for about 10 ms of writing (CartPole DQN, 1.1 MB).
   double snapshot_seconds = 5;
+  // Replay processes (core/replay_shards.hpp): actor i feeds shard i mod replay_shards, each
+  // shard holds buffer_size / replay_shards transitions, learners draw each batch from every
+  // shard in proportion to its size. At most fleet.actors (a shard without an actor would hold
+  // nothing).
+  int replay_shards = 1;
 
   int actor_envs(int envs) const { return envs_per_actor > 0 ? envs_per_actor : std::max(1, envs / actors); }
 };

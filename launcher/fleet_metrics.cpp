@@ -33,16 +33,21 @@ experiment::MetricsRow fleet_row(const FleetStatus& f, experiment::Rates& rates,
   row.episodes = static_cast<double>(f.episodes());
   row.mean_return_100 = f.mean_return_100();
   row.policy_lag = f.counter("learner-0", "policy_lag", NAN);
-  row.replay_size = f.counter("replay-0", "size", NAN);
-  const core::Metrics& replay = f.counters("replay-0");
-  double inserts = table_sum(replay, "inserts"), samples = table_sum(replay, "samples");
-  if (std::isnan(inserts)) inserts = f.counter("replay-0", "steps", NAN);
+  // Replay shards: what they hold and move together.
+  row.replay_size = f.sum("replay", "size", NAN);
+  double inserts = NAN, samples = NAN;
+  for (const std::string& key : f.keys("replay")) {
+    const double i = table_sum(f.counters(key), "inserts"), s = table_sum(f.counters(key), "samples");
+    if (!std::isnan(i)) inserts = (std::isnan(inserts) ? 0 : inserts) + i;
+    if (!std::isnan(s)) samples = (std::isnan(samples) ? 0 : samples) + s;
+  }
+  if (std::isnan(inserts)) inserts = f.sum("replay", "steps", NAN);
   if (std::isnan(samples)) samples = f.counter("learner-0", "consumed_steps", NAN);
   row.inserts_per_second = rates.rate("inserts", inserts, t);
   row.samples_per_second = rates.rate("samples", samples, t);
   row.updates = f.counter("learner-0", "updates", NAN);
   row.updates_per_second = rates.rate("updates", row.updates, t);
-  row.replay_steps = f.counter("replay-0", "steps", NAN);
+  row.replay_steps = f.sum("replay", "steps", NAN);
   return row;
 }
 

@@ -37,8 +37,9 @@ void FleetStatus::expect(const std::string& key, std::uint32_t incarnation) {
     }
     // The incarnation that died was the successor of the death before: what it had not yet
     // had re-delivered is still the actors' to resend (replay_recovery_json()).
-    if (!replay_deaths_.empty()) d.carried = replay_deaths_.back().shortfall();
-    replay_deaths_.push_back(d);
+    std::vector<ReplayDeath>& deaths = replay_deaths_[key];  // each shard its own
+    if (!deaths.empty()) d.carried = deaths.back().shortfall();
+    deaths.push_back(d);
   }
   // A replay's steps continue from its snapshot: not summed over its incarnations.
   if (!replay) p.earlier_steps += p.env_steps;
@@ -64,25 +65,31 @@ void FleetStatus::mark_down(const std::string& key) {
 
 json FleetStatus::replay_recovery_json() const {
   json deaths = json::array();
-  for (std::size_t i = 0; i < replay_deaths_.size(); ++i) {
-    const ReplayDeath& d = replay_deaths_[i];
-    const bool last = i + 1 == replay_deaths_.size();
-    deaths.push_back({{"accepted_before", d.accepted},
-                      {"carried", d.carried},
-                      {"restored", d.heard_after ? json(d.restored) : json()},
-                      {"redelivered", d.heard_after ? json(d.redelivered) : json()},
-                      {"shortfall", d.shortfall()},
-                      {"lost", last ? d.shortfall() : 0.0}});
+  std::size_t restarts = 0;
+  for (const auto& [key, list] : replay_deaths_) {
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const ReplayDeath& d = list[i];
+      const bool last = i + 1 == list.size();
+      deaths.push_back({{"replay", key},
+                        {"accepted_before", d.accepted},
+                        {"carried", d.carried},
+                        {"restored", d.heard_after ? json(d.restored) : json()},
+                        {"redelivered", d.heard_after ? json(d.redelivered) : json()},
+                        {"shortfall", d.shortfall()},
+                        {"lost", last ? d.shortfall() : 0.0}});
+    }
+    restarts += list.size();
   }
   double missing = 0;
   for (const auto& key : keys("replay")) missing += counter(key, "missing_steps");
-  return {{"restarts", replay_deaths_.size()}, {"transitions_lost", transitions_lost()},
-          {"missing_steps", missing}, {"deaths", deaths}};
+  return {{"restarts", restarts}, {"transitions_lost", transitions_lost()}, {"missing_steps", missing}, {"deaths", deaths}};
 }
 
 std::uint64_t FleetStatus::transitions_lost() const {
-  // Every shortfall but the last was carried into the next death.
-  return replay_deaths_.empty() ? 0 : static_cast<std::uint64_t>(replay_deaths_.back().shortfall());
+  // Of each shard, every shortfall but the last was carried into the next death.
+  double lost = 0;
+  for (const auto& [key, list] : replay_deaths_) lost += list.empty() ? 0.0 : list.back().shortfall();
+  return static_cast<std::uint64_t>(lost);
 }
 
 std::string FleetStatus::state(const std::string& key) const {
@@ -140,8 +147,8 @@ void FleetStatus::take(const msg::Status& s) {
   p->version = s.policy_version();
   p->counters = core::dds::wire::counters_of(s);
   if (known == known_.end()) return;  // guests' episodes are theirs
-  if (!replay_deaths_.empty() && key.rfind("replay-", 0) == 0) {
-    ReplayDeath& d = replay_deaths_.back();
+  if (auto deaths = replay_deaths_.find(key); deaths != replay_deaths_.end() && !deaths->second.empty()) {
+    ReplayDeath& d = deaths->second.back();
     d.heard_after = true;
     for (const core::Metric& m : p->counters) {
       if (m.name == "restored_steps") d.restored = m.value;
@@ -185,6 +192,21 @@ const core::Metrics& FleetStatus::counters(const std::string& key) const {
   static const core::Metrics none;
   auto p = known_.find(key);
   return p == known_.end() ? none : p->second.counters;
+}
+
+double FleetStatus::sum(const std::string& role, const std::string& name, double fallback) const {
+  double total = 0;
+  bool any = false;
+  for (const auto& [key, p] : known_) {
+    if (key.rfind(role + "-", 0) != 0) continue;
+    for (const core::Metric& m : p.counters) {
+      if (m.name != name) continue;
+      total += m.value;
+      any = true;
+      break;
+    }
+  }
+  return any ? total : fallback;
 }
 
 std::vector<std::string> FleetStatus::keys(const std::string& role) const {

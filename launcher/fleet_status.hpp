@@ -45,7 +45,8 @@ class FleetStatus {
   // One Status of the run (the partition keeps other runs' out).
   void take(const msg::Status& status);
 
-  // What replay restarts lost, from the replay's counters: per restart, the env steps the dead
+  // What replay restarts lost, from the replay's counters (of each shard on its own, summed):
+  // per restart, the env steps the dead
   // incarnation had accepted (its last Status), what the next one restored from its snapshot
   // (restored_steps) and what its actors re-delivered (redelivered_steps, chunks an earlier one
   // had taken in); shortfall = accepted + carried - restored - redelivered, at least 0 (the last
@@ -81,6 +82,9 @@ class FleetStatus {
   double mean_return_100() const;
   // A counter of one process, or `fallback` when it has not reported it.
   double counter(const std::string& key, const std::string& name, double fallback = 0) const;
+  // A counter summed over the launcher's processes of `role` that reported it (the replay
+  // shards' sizes), or `fallback` when none has.
+  double sum(const std::string& role, const std::string& name, double fallback = 0) const;
   // The latest counters of one of the launcher's processes (empty before its first Status).
   const core::Metrics& counters(const std::string& key) const;
   // Keys ("actor-0", ...) of the launcher's processes of `role`.
@@ -114,7 +118,7 @@ class FleetStatus {
     bool heard_after = false;  // the next incarnation reported
     double shortfall() const { return std::max(0.0, accepted + carried - restored - redelivered); }
   };
-  std::vector<ReplayDeath> replay_deaths_;
+  std::map<std::string, std::vector<ReplayDeath>> replay_deaths_;  // by replay (shard) key
   std::deque<double> recent_;
   std::uint64_t episodes_ = 0, base_steps_ = 0;
 };

@@ -109,7 +109,8 @@ class Launcher {
       start_new();
     }
     log::add_file(folder_->path("launcher.log"));
-    if (const std::string why = core::dds::domain_problem(fleet_.domain, c_.fleet.actors + kOtherParticipants);
+    if (const std::string why =
+            core::dds::domain_problem(fleet_.domain, c_.fleet.actors + c_.fleet.replay_shards - 1 + kOtherParticipants);
         !why.empty()) {
       throw core::ConfigError(why);
     }
@@ -223,7 +224,7 @@ class Launcher {
         role_arguments(),
         folder_->dir().string(), [this](const Proc& p) { return role_extras(p); });
     supervisor_->set_first_incarnation(first_incarnation_);
-    supervisor_->start("replay", 0);
+    for (int r = 0; r < c_.fleet.replay_shards; ++r) supervisor_->start("replay", static_cast<std::uint32_t>(r));
     supervisor_->start("learner", 0);
     for (int i = 0; i < c_.fleet.actors; ++i) {
       if (o_.remote_actors) {
@@ -490,9 +491,10 @@ class Launcher {
     return true;
   }
 
-  std::uint64_t replay_size() const { return static_cast<std::uint64_t>(fleet_status_.counter("replay-0", "size")); }
+  // Of every replay shard.
+  std::uint64_t replay_size() const { return static_cast<std::uint64_t>(fleet_status_.sum("replay", "size")); }
   // Env steps the replay accepted: what the learner can have seen (lossy profiles lose some).
-  std::uint64_t replay_steps() const { return static_cast<std::uint64_t>(fleet_status_.counter("replay-0", "steps")); }
+  std::uint64_t replay_steps() const { return static_cast<std::uint64_t>(fleet_status_.sum("replay", "steps")); }
   // How many versions behind the learner's weights the data of its last update was.
   std::uint64_t policy_lag() const {
     return static_cast<std::uint64_t>(fleet_status_.counter("learner-0", "policy_lag"));

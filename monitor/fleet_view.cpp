@@ -103,7 +103,7 @@ std::vector<RunRow> FleetView::snapshot(Clock::time_point now) {
     r.run = name;
     r.heard = silent;
     double steps_rate = 0, updates_rate = NAN, inserts_rate = NAN, samples_rate = NAN;
-    bool any_starting = false, any_stopping = false;
+    bool any_starting = false, any_stopping = false, replay_sampled = false;
     const auto rate_of = [](const Process& p, double Sample::*field) -> double {
       if (p.history.size() < 2) return NAN;
       const Sample &a = p.history.front(), &b = p.history.back();
@@ -140,15 +140,23 @@ std::vector<RunRow> FleetView::snapshot(Clock::time_point now) {
         r.policy_lag = counter(p.counters, "policy_lag");
         r.idle_fraction = counter(p.counters, "idle_fraction");
         updates_rate = rate_of(p, &Sample::updates);
-        if (std::isnan(samples_rate)) samples_rate = rate_of(p, &Sample::samples);
+        if (!replay_sampled) samples_rate = rate_of(p, &Sample::samples);
         for (const core::Metric& m : p.counters) {
           if (m.name.find('/') != std::string::npos) r.losses.push_back(m);
         }
       } else if (p.role == "replay") {
-        r.replay_size = counter(p.counters, "size");
-        inserts_rate = rate_of(p, &Sample::inserts);
-        const double sampled = rate_of(p, &Sample::samples);
-        if (std::isfinite(sampled)) samples_rate = sampled;
+        // Replay shards: summed.
+        const auto add = [](double& to, double v) {
+          if (std::isfinite(v)) to = (std::isfinite(to) ? to : 0) + v;
+        };
+        add(r.replay_size, counter(p.counters, "size"));
+        add(inserts_rate, rate_of(p, &Sample::inserts));
+        double sampled = rate_of(p, &Sample::samples);
+        if (std::isfinite(sampled)) {
+          if (!replay_sampled) samples_rate = NAN;  // the replay's count, not the learner's
+          replay_sampled = true;
+          add(samples_rate, sampled);
+        }
       } else if (p.role == "launcher") {
         r.eval = counter(p.counters, "eval.mean");
       }

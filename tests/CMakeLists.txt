@@ -47,6 +47,8 @@ ddsrl_test(learner_state_test SOURCES learner/learner_state_test.cpp LIBS ddsrl_
 # A learner process's snapshot: restored exactly, hostile ones refused, the previous one after a crash.
 ddsrl_test(learner_snapshot_test SOURCES learner/learner_snapshot_test.cpp LIBS ddsrl_learner)
 ddsrl_test(replay_test SOURCES replay/replay_test.cpp LIBS ddsrl_replay)
+# Replay shards: actor to shard, a batch's parts, merged probabilities against real tables.
+ddsrl_test(replay_shards_test SOURCES core/replay_shards_test.cpp LIBS ddsrl_replay)
 # Tables and n-step streams restored exactly (a property test over random operations).
 ddsrl_test(table_snapshot_test SOURCES replay/table_snapshot_test.cpp LIBS ddsrl_replay)
 # The fuzz entry points (tests/fuzz/fuzz_targets.hpp) over the committed corpus
@@ -185,6 +187,13 @@ ddsrl_pytest(fleet_imitation_dagger fleet/test_imitation.py "test_dagger_fleet" 
 ddsrl_pytest(fleet_imitation_bc fleet/test_imitation.py "test_bc_fleet" 90 DOMAIN 161)
 ddsrl_pytest(fleet_imitation_learner_sigkill fleet/test_imitation.py "test_dagger_learner_sigkill" 90 DOMAIN 162)
 
+# Replay shards (tests/fleet/test_shards.py): DQN and PPO through two shards, one shard
+# SIGKILLed, more shards than actors refused. Domains 165 and up.
+ddsrl_pytest(fleet_shards_dqn fleet/test_shards.py "test_sharded_dqn" 330 DOMAIN 165)
+ddsrl_pytest(fleet_shards_ppo fleet/test_shards.py "test_sharded_ppo" 330 DOMAIN 166)
+ddsrl_pytest(fleet_shards_sigkill fleet/test_shards.py "test_shard_sigkill" 330 DOMAIN 167)
+ddsrl_pytest(fleet_shards_refused fleet/test_shards.py "test_too_many_shards" 90 DOMAIN 168)
+
 # A fleet across three network namespaces over UDP, and the same through a lossy transport.
 ddsrl_pytest(fleet_netns fleet/test_netns.py "test_netns_fleet" 500 DOMAIN 116)
 ddsrl_pytest(fleet_netns_lossy fleet/test_netns.py "test_netns_lossy_fleet" 500 DOMAIN 123)
@@ -295,6 +304,11 @@ ddsrl_test(replay_requests_test SOURCES fleet/replay_requests_test.cpp LIBS ddsr
 target_compile_definitions(replay_requests_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            DDSRL_BINARY="$<TARGET_FILE:ddsrl>")
 add_dependencies(replay_requests_test ddsrl)
+# A real learner with two replay shards played by the test process: batches in parts, refusals.
+ddsrl_test(sharded_learner_test SOURCES fleet/sharded_learner_test.cpp LIBS ddsrl_launcher)
+target_compile_definitions(sharded_learner_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           DDSRL_BINARY="$<TARGET_FILE:ddsrl>")
+add_dependencies(sharded_learner_test ddsrl)
 
 # ddsrl report's parts, ddsrl top's model and screen, the run folder and progress line.
 ddsrl_test(report_test SOURCES report/report_test.cpp LIBS ddsrl_report)

@@ -2,6 +2,7 @@
 
 #include "core/dds/wire.hpp"
 #include "core/log.hpp"
+#include "core/replay_shards.hpp"
 #include "envs/registry.hpp"
 
 namespace ddsrl::actor {
@@ -17,7 +18,9 @@ ActorNode::ActorNode(ActorNodeOptions options) : o_(std::move(options)) {
   behaviour_ = make_behaviour(o_.acting, o_.place, *venv_, *o_.model, seed, o_.expert);
   participant_ = std::make_unique<core::dds::Participant>(o_.dds);
   loop_ = std::make_unique<core::dds::NodeLoop>(*participant_, o_.id, signal_);
-  experience_ = participant_->writer<msg::Experience>(core::dds::profile::kExperienceWriter);
+  shard_ = core::shard_of(o_.id.index, o_.replay_shards);
+  experience_ = participant_->writer<msg::Experience>(core::dds::profile::kExperienceWriter,
+                                                      o_.replay_shards > 1 ? static_cast<int>(shard_) : core::dds::kUnsharded);
   parameters_ = participant_->reader<msg::Parameters>(core::dds::profile::kParametersReader, &signal_);
   progress_ = participant_->reader<msg::ReplayProgress>(core::dds::profile::kStatusReader, &signal_);
   core::dds::stamp(o_.id, spare_);
@@ -60,7 +63,7 @@ void ActorNode::take_progress() {
   };
   msg::ReplayProgress p;
   while (progress_->take(p)) {
-    if (p.run() != o_.id.run) continue;
+    if (p.run() != o_.id.run || p.role() != "replay" || p.index() != shard_) continue;  // another shard's
     const std::int64_t position = mine(wire::positions_of(p));
     if (replays_seen_.empty() || p.incarnation() != replay_) {
       // An earlier replay's late words change nothing; a new one (not the first) restarted.

@@ -63,6 +63,10 @@ struct ActorNodeOptions {
   int pacing_window = 8;   // chunks beyond the replay's newest; 0: no pacing
   double pacing_timeout = 1.0;
   std::size_t resend_chunks = 4096;  // the resend buffer's bound, in chunks
+  // Replay shards (core/replay_shards.hpp): with more than one, the actor's experience goes to
+  // shard core::shard_of(index, replay_shards) alone, and only that shard's ReplayProgress
+  // paces it and tells it of restarts.
+  int replay_shards = 1;
 };
 
 class ActorNode final : public core::dds::NodeWork {
@@ -93,6 +97,7 @@ class ActorNode final : public core::dds::NodeWork {
   void trim();
 
   ActorNodeOptions o_;
+  std::uint32_t shard_ = 0;  // the replay shard its experience goes to
   std::unique_ptr<envs::VectorEnv> venv_;
   std::unique_ptr<Behaviour> behaviour_;
   core::dds::Signal signal_;

@@ -19,7 +19,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// What each role publishes and subscribes (topic names of participant.cpp, without "ddsrl/").
+// What each role publishes and subscribes (topic names of participant.cpp, without "ddsrl/";
+// "x/shard-*", fnmatch patterns as the permissions document allows, are the replay shards'
+// topics of core/dds/participant.hpp).
 // Status is everyone's heartbeat; Control and Roster are read by every process of a run and
 // written by the launcher (and `ddsrl control`, which uses its identity) alone.
 struct Grant {
@@ -28,9 +30,14 @@ struct Grant {
 const std::map<std::string, Grant>& grants() {
   static const std::map<std::string, Grant> g = {
       {"launcher", {{"control", "roster", "status"}, {"status", "parameters", "control", "roster"}}},
-      {"replay", {{"sample_reply", "progress", "status"}, {"experience", "sample_request", "priorities", "control", "roster"}}},
-      {"learner", {{"parameters", "sample_request", "priorities", "status"}, {"sample_reply", "progress", "control", "roster"}}},
-      {"actor", {{"experience", "status"}, {"parameters", "progress", "control", "roster"}}},
+      {"replay",
+       {{"sample_reply", "progress", "status"},
+        {"experience", "experience/shard-*", "sample_request", "sample_request/shard-*", "priorities",
+         "priorities/shard-*", "control", "roster"}}},
+      {"learner",
+       {{"parameters", "sample_request", "sample_request/shard-*", "priorities", "priorities/shard-*", "status"},
+        {"sample_reply", "progress", "control", "roster"}}},
+      {"actor", {{"experience", "experience/shard-*", "status"}, {"parameters", "progress", "control", "roster"}}},
       {"monitor", {{}, {"status"}}},
   };
   return g;

@@ -260,18 +260,22 @@ struct Participant::Impl {
   std::map<std::string, fdds::Topic*> topics;
 
   template <class T>
-  fdds::Topic* topic() {
+  fdds::Topic* topic(const std::string& name) {
     std::lock_guard<std::mutex> lock(mutex);
-    auto it = topics.find(Topic<T>::kName);
+    auto it = topics.find(name);
     if (it != topics.end()) return it->second;
     fdds::TypeSupport type(new typename Topic<T>::Support());
-    type.register_type(participant);
-    fdds::Topic* t = participant->create_topic(Topic<T>::kName, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    if (t == nullptr) throw DdsError(std::string("cannot create topic ") + Topic<T>::kName);
-    topics.emplace(Topic<T>::kName, t);
+    type.register_type(participant);  // once per type; a second call for another shard is a no-op
+    fdds::Topic* t = participant->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    if (t == nullptr) throw DdsError("cannot create topic " + name);
+    topics.emplace(name, t);
     return t;
   }
 };
+
+std::string sharded_topic(const char* name, int shard) {
+  return shard < 0 ? std::string(name) : std::string(name) + "/shard-" + std::to_string(shard);
+}
 
 std::string domain_problem(int domain, int participants) {
   if (domain < 0 || domain > kMaxDomain) {
@@ -429,9 +433,10 @@ bool Writer<T>::wait_for_acknowledgments(Clock::time_point deadline) const {
 }
 
 template <class T>
-std::unique_ptr<Writer<T>> Participant::writer(const std::string& profile_name) {
-  if (options_.all_runs) throw DdsError("a participant of all runs only reads (no writer of " + std::string(Topic<T>::kName) + ")");
-  fdds::Topic* topic = impl_->topic<T>();
+std::unique_ptr<Writer<T>> Participant::writer(const std::string& profile_name, int shard) {
+  const std::string name = sharded_topic(Topic<T>::kName, shard);
+  if (options_.all_runs) throw DdsError("a participant of all runs only reads (no writer of " + name + ")");
+  fdds::Topic* topic = impl_->topic<T>(name);
   fdds::DataWriterQos qos;
   if (impl_->publisher->get_datawriter_qos_from_profile(profile_name, qos) != ReturnCode_t::RETCODE_OK) {
     throw DdsError(options_.qos_file + ": no profile named '" + profile_name + "'");
@@ -440,7 +445,7 @@ std::unique_ptr<Writer<T>> Participant::writer(const std::string& profile_name) 
   impl->publisher = impl_->publisher;
   impl->writer = impl_->publisher->create_datawriter(topic, qos);
   if (impl->writer == nullptr) {
-    throw DdsError(options_.qos_file + ": profile '" + profile_name + "' is refused for topic " + Topic<T>::kName +
+    throw DdsError(options_.qos_file + ": profile '" + profile_name + "' is refused for topic " + name +
                    refusal_hint(options_, "publish"));
   }
   return std::make_unique<Writer<T>>(std::move(impl));
@@ -530,8 +535,9 @@ bool Reader<T>::wait_for_matched(int count, Clock::time_point deadline) const {
 }
 
 template <class T>
-std::unique_ptr<Reader<T>> Participant::reader(const std::string& profile_name, Signal* signal) {
-  fdds::Topic* topic = impl_->topic<T>();
+std::unique_ptr<Reader<T>> Participant::reader(const std::string& profile_name, Signal* signal, int shard) {
+  const std::string name = sharded_topic(Topic<T>::kName, shard);
+  fdds::Topic* topic = impl_->topic<T>(name);
   fdds::DataReaderQos qos;
   if (impl_->subscriber->get_datareader_qos_from_profile(profile_name, qos) != ReturnCode_t::RETCODE_OK) {
     throw DdsError(options_.qos_file + ": no profile named '" + profile_name + "'");
@@ -543,7 +549,7 @@ std::unique_ptr<Reader<T>> Participant::reader(const std::string& profile_name, 
   mask << fdds::StatusMask::subscription_matched();
   impl->reader = impl_->subscriber->create_datareader(topic, qos, impl->listener.get(), mask);
   if (impl->reader == nullptr) {
-    throw DdsError(options_.qos_file + ": profile '" + profile_name + "' is refused for topic " + Topic<T>::kName +
+    throw DdsError(options_.qos_file + ": profile '" + profile_name + "' is refused for topic " + name +
                    refusal_hint(options_, "subscribe to"));
   }
   return std::make_unique<Reader<T>>(std::move(impl));
@@ -552,8 +558,8 @@ std::unique_ptr<Reader<T>> Participant::reader(const std::string& profile_name, 
 #define DDSRL_INSTANTIATE(T)                                                                  \
   template class Writer<T>;                                                                   \
   template class Reader<T>;                                                                   \
-  template std::unique_ptr<Writer<T>> Participant::writer<T>(const std::string&);            \
-  template std::unique_ptr<Reader<T>> Participant::reader<T>(const std::string&, Signal*);
+  template std::unique_ptr<Writer<T>> Participant::writer<T>(const std::string&, int);       \
+  template std::unique_ptr<Reader<T>> Participant::reader<T>(const std::string&, Signal*, int);
 
 DDSRL_INSTANTIATE(msg::Experience)
 DDSRL_INSTANTIATE(msg::Parameters)

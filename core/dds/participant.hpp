@@ -71,6 +71,12 @@ std::string domain_problem(int domain, int participants);
 // with '.' or '-': it can neither reach into another run nor a folder outside runs/.
 std::string run_name_problem(const std::string& run);
 
+// The topic of a type that is not split over replay shards (Participant::writer, reader).
+constexpr int kUnsharded = -1;
+
+// The topic name of `name` ("ddsrl/experience") for `shard` (kUnsharded: `name` itself).
+std::string sharded_topic(const char* name, int shard);
+
 struct ParticipantOptions {
   std::string qos_file;
   int domain = 0;       // 0..kMaxDomain
@@ -118,15 +124,18 @@ class Participant {
   std::vector<std::string> stalled_handshakes(std::chrono::steady_clock::duration older_than) const;
 
   // A writer of T on topic ddsrl/<kind of T> in the run's partition with the QoS of
-  // `profile_name`. Throws DdsError when the profile is missing or Fast DDS refuses (with
-  // security: also when the identity's permissions do not allow publishing T).
+  // `profile_name`; with `shard` >= 0, on ddsrl/<kind of T>/shard-<shard>: the topics of one
+  // replay shard of several (core/replay_shards.hpp), so that each shard's readers get only
+  // their own actors' experience and their own learners' requests. Throws DdsError when the
+  // profile is missing or Fast DDS refuses (with security: also when the identity's
+  // permissions do not allow publishing T).
   template <class T>
-  std::unique_ptr<Writer<T>> writer(const std::string& profile_name);
+  std::unique_ptr<Writer<T>> writer(const std::string& profile_name, int shard = kUnsharded);
 
   // A reader, likewise. When `signal` is given (it must outlive the reader), it is notified
   // whenever data arrives.
   template <class T>
-  std::unique_ptr<Reader<T>> reader(const std::string& profile_name, Signal* signal = nullptr);
+  std::unique_ptr<Reader<T>> reader(const std::string& profile_name, Signal* signal = nullptr, int shard = kUnsharded);
 
   struct Impl;
 

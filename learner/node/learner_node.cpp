@@ -9,6 +9,7 @@
 #include "core/dds/wire.hpp"
 #include "core/log.hpp"
 #include "core/paths.hpp"
+#include "core/replay_shards.hpp"
 #include "core/policy_file.hpp"
 #include "learner/learner_snapshot.hpp"
 
@@ -36,8 +37,17 @@ LearnerNode::LearnerNode(LearnerNodeOptions options)
   participant_ = std::make_unique<core::dds::Participant>(options_.dds);
   loop_ = std::make_unique<core::dds::NodeLoop>(*participant_, options_.id, signal_);
   parameters_ = participant_->writer<msg::Parameters>(core::dds::profile::kParametersWriter);
-  requests_ = participant_->writer<msg::SampleRequest>(core::dds::profile::kRequestWriter);
-  priorities_ = participant_->writer<msg::Priorities>(core::dds::profile::kRequestWriter);
+  if (options_.replay_shards < 1 || options_.replay_shards > core::kMaxReplayShards) {
+    throw std::invalid_argument("replay_shards must be 1.." + std::to_string(core::kMaxReplayShards));
+  }
+  const auto shards = static_cast<std::uint32_t>(options_.replay_shards);
+  for (std::uint32_t r = 0; r < shards; ++r) {
+    const int topic = shards > 1 ? static_cast<int>(r) : core::dds::kUnsharded;
+    requests_.push_back(participant_->writer<msg::SampleRequest>(core::dds::profile::kRequestWriter, topic));
+    priorities_.push_back(participant_->writer<msg::Priorities>(core::dds::profile::kRequestWriter, topic));
+  }
+  shard_sizes_.assign(shards, -1);
+  answered_.assign(shards, false);
   replies_ = participant_->reader<msg::SampleReply>(core::dds::profile::kReplyReader, &signal_);
   progress_ = participant_->reader<msg::ReplayProgress>(core::dds::profile::kStatusReader, &signal_);
   bool restored = false;
@@ -136,11 +146,17 @@ void LearnerNode::reissue(const char* why) {
   }
   reissued_ += outstanding_.size();
   // Their replies may still come (a slow replay, a long poll of the queue): data all the same.
-  for (const auto& [id, sent] : outstanding_) asked_again_.insert(id);
+  for (const auto& [id, asked] : outstanding_) asked_again_.emplace(id, asked.shard);
   while (asked_again_.size() > kMaxAskedAgain) asked_again_.erase(asked_again_.begin());
   outstanding_.clear();
-  for (int i = 0; i < options_.inflight; ++i) request();
-  issued_at_ = Clock::now();
+  // A batch gathering its parts still completes with late ones, but no longer stands for one
+  // of the pipeline's: those are asked for anew.
+  for (auto& [id, b] : batches_) b.live = false;
+  while (batches_.size() > kMaxBatchesKept) {
+    std::erase_if(part_of_, [&](const auto& p) { return p.second.first == batches_.begin()->first; });
+    batches_.erase(batches_.begin());
+  }
+  fill_pipeline();
   // On-policy actors collect one chunk per version and then wait for the next: if the chunks
   // the lost replies carried are gone, only a new version makes them collect again.
   if (kind_ == core::ExperienceKind::kRollouts) publish();
@@ -151,24 +167,26 @@ void LearnerNode::watch_replay() {
   // requests its earlier life had: ask again. So does a request that was never answered.
   msg::ReplayProgress p;
   while (progress_->take(p)) {
-    if (p.run() != options_.id.run || p.role() != "replay") continue;
-    const std::pair<std::uint32_t, std::uint32_t> replay{p.index(), p.incarnation()};
-    if (replay_ && *replay_ != replay && requested_) {
-      replay_ = replay;
-      reissue("the replay restarted");
+    if (p.run() != options_.id.run || p.role() != "replay" || p.index() >= answered_.size()) continue;
+    auto [known, first] = replays_.try_emplace(p.index(), p.incarnation());
+    if (!first && known->second != p.incarnation() && requested_) {
+      known->second = p.incarnation();
       // Its progress can arrive before its request reader has matched ours, and what we ask
       // before that is lost: until the new replay's first reply, ask again soon, as at start
       // (it once waited the 30 s timeout here).
-      answered_ = false;
+      answered_[p.index()] = false;
       first_reply_wait_ = std::chrono::seconds(1);
+      reissue(answered_.size() > 1 ? "a replay shard restarted" : "the replay restarted");
     }
-    replay_ = replay;
+    known->second = p.incarnation();
   }
   const auto now = Clock::now();
-  // Until the first reply of this life, ask again soon (1 s, doubling): a request or reply
-  // written between one side's match and the other's is lost (volatile topics), most of all
-  // after a restart, while the replay still matches the dead learner's reader.
-  if (!answered_ && requested_ && now - issued_at_ > first_reply_wait_) {
+  // Until the first reply of this life (of every shard), ask again soon (1 s, doubling): a
+  // request or reply written between one side's match and the other's is lost (volatile
+  // topics), most of all after a restart, while the replay still matches the dead learner's
+  // reader.
+  const bool all_answered = std::all_of(answered_.begin(), answered_.end(), [](bool a) { return a; });
+  if (!all_answered && requested_ && now - issued_at_ > first_reply_wait_) {
     first_reply_wait_ = std::min<Clock::duration>(2 * first_reply_wait_, kRequestTimeout);
     reissue("no reply yet");
     return;
@@ -178,8 +196,8 @@ void LearnerNode::watch_replay() {
     reissue("no update for 10 s");
     return;
   }
-  for (const auto& [id, sent] : outstanding_) {
-    if (now - sent > kRequestTimeout) {
+  for (const auto& [id, asked] : outstanding_) {
+    if (now - asked.sent > kRequestTimeout) {
       reissue("a request went unanswered for 30 s");
       return;
     }
@@ -191,19 +209,22 @@ bool LearnerNode::step() {
   // Requests go out once the replay service listens and can answer: a request or reply
   // written before its reader matched would reach nobody (the topics are volatile).
   if (!requested_) {
-    if (requests_->matched() == 0 || replies_->matched() == 0) {
+    const bool every_shard = std::all_of(requests_.begin(), requests_.end(), [](const auto& w) { return w->matched() > 0; });
+    if (!every_shard || replies_->matched() < static_cast<int>(requests_.size())) {
       // Which half is missing is the first thing to know when a fleet never starts.
       if (loop_->seconds() >= next_match_report_) {
         next_match_report_ = loop_->seconds() + 10.0;
         if (loop_->seconds() >= 10.0) {
-          core::log::warn() << "no replay yet after " << static_cast<int>(loop_->seconds()) << " s: the request writer matched "
-                            << requests_->matched() << " reader(s), the reply reader " << replies_->matched() << " writer(s)";
+          std::string matched;
+          for (const auto& w : requests_) matched += (matched.empty() ? "" : ", ") + std::to_string(w->matched());
+          core::log::warn() << "no replay yet after " << static_cast<int>(loop_->seconds())
+                            << " s: the request writer(s) matched " << matched << " reader(s), the reply reader "
+                            << replies_->matched() << " writer(s) of " << requests_.size();
         }
       }
       return false;
     }
-    for (int i = 0; i < options_.inflight; ++i) request();
-    issued_at_ = Clock::now();
+    fill_pipeline();
     requested_ = true;
     core::log::debug() << "the replay matched after " << loop_->seconds() << " s: " << options_.inflight << " requests out";
     requested_at_ = Clock::now();
@@ -214,39 +235,96 @@ bool LearnerNode::step() {
   msg::SampleReply reply;
   if (!replies_->take(reply)) return false;
   if (reply.learner_index() != options_.id.index || reply.learner_incarnation() != options_.id.incarnation) return true;
-  if (reply.run() != options_.id.run || reply.role() != "replay" ||
+  if (reply.run() != options_.id.run || reply.role() != "replay" || reply.index() >= answered_.size() ||
       !loop_->gate().admit(reply.role(), reply.index(), reply.incarnation())) {
     ++rejected_["not_the_runs_replay"];
     return true;
   }
   // Only what this learner asked for and is still waiting for, or asked for again: a late
   // reply is taken, without a request in its place (the requests asked again replaced it).
-  if (outstanding_.erase(reply.request_id()) == 1) {
-    // Ask for the next batch before training on this one: the pipeline stays full.
-    request();
-  } else if (asked_again_.erase(reply.request_id()) == 1) {
-    ++late_replies_;
-  } else {
+  // And only from the shard it was asked of: another shard's answer is not this part of the
+  // batch, and the request stays open for the right one.
+  const auto outstanding = outstanding_.find(reply.request_id());
+  const auto again = asked_again_.find(reply.request_id());
+  const std::optional<std::uint32_t> asked_of = outstanding != outstanding_.end() ? std::optional(outstanding->second.shard)
+                                                : again != asked_again_.end()     ? std::optional(again->second)
+                                                                                  : std::nullopt;
+  if (!asked_of) {
     ++rejected_["unrequested_reply"];
     return true;
   }
-  if (!answered_) core::log::info() << "first reply of this replay after " << loop_->seconds() << " s";
-  answered_ = true;
+  if (*asked_of != reply.index()) {
+    ++rejected_["reply_wrong_shard"];
+    return true;
+  }
+  const bool on_time = outstanding != outstanding_.end();
+  if (on_time) {
+    outstanding_.erase(outstanding);
+  } else {
+    asked_again_.erase(again);
+    ++late_replies_;
+  }
+  if (!answered_[reply.index()]) {
+    core::log::info() << "first reply of " << (answered_.size() > 1 ? "replay shard " + std::to_string(reply.index()) : "this replay")
+                      << " after " << loop_->seconds() << " s";
+  }
+  answered_[reply.index()] = true;
   if (kind_ == core::ExperienceKind::kRollouts) {
+    // Ask for the next chunk before training on this one: the pipeline stays full.
+    if (on_time) request(reply.index());
     rollout_reply(reply);
   } else {
-    transition_reply(reply);
+    transition_part(reply, on_time);
   }
   return true;
 }
 
-void LearnerNode::request() {
+std::optional<std::uint64_t> LearnerNode::send_request(std::uint32_t shard, std::uint32_t size) {
   msg::SampleRequest r;
   core::dds::stamp(options_.id, r);
   r.request_id(next_request_++);
   r.table(kind_ == core::ExperienceKind::kRollouts ? "queue" : options_.table);
-  r.batch_size(batch_);
-  if (requests_->write(r, Clock::now() + std::chrono::seconds(5))) outstanding_[r.request_id()] = Clock::now();
+  r.batch_size(size);
+  if (!requests_[shard]->write(r, Clock::now() + std::chrono::seconds(5))) return std::nullopt;
+  outstanding_[r.request_id()] = {Clock::now(), shard};
+  return r.request_id();
+}
+
+void LearnerNode::request(std::uint32_t shard) {
+  if (kind_ == core::ExperienceKind::kRollouts) {
+    send_request(shard, batch_);
+    return;
+  }
+  const std::uint64_t id = next_batch_++;
+  Batch b;
+  b.portions = requests_.size() == 1 ? std::vector<std::uint32_t>{batch_} : core::shard_portions(batch_, shard_sizes_);
+  b.parts.resize(requests_.size());
+  b.have.assign(requests_.size(), false);
+  std::vector<std::uint64_t> sent;
+  for (std::uint32_t r = 0; r < b.portions.size(); ++r) {
+    if (b.portions[r] == 0) continue;
+    const std::optional<std::uint64_t> rid = send_request(r, b.portions[r]);
+    if (!rid) {
+      // A batch missing a part can never be trained on: none of it stays asked for (the
+      // pipeline is one short until a reissue, as for any request that could not be written).
+      for (std::uint64_t s : sent) outstanding_.erase(s);
+      return;
+    }
+    sent.push_back(*rid);
+    ++b.missing;
+  }
+  for (std::size_t i = 0, r = 0; r < b.portions.size(); ++r) {
+    if (b.portions[r] > 0) part_of_[sent[i++]] = {id, static_cast<std::uint32_t>(r)};
+  }
+  batches_.emplace(id, std::move(b));
+}
+
+void LearnerNode::fill_pipeline() {
+  const std::uint32_t shards = kind_ == core::ExperienceKind::kRollouts ? static_cast<std::uint32_t>(requests_.size()) : 1;
+  for (std::uint32_t r = 0; r < shards; ++r) {
+    for (int i = 0; i < options_.inflight; ++i) request(r);
+  }
+  issued_at_ = Clock::now();
 }
 
 void LearnerNode::rollout_reply(msg::SampleReply& reply) {
@@ -296,15 +374,56 @@ void LearnerNode::rollout_reply(msg::SampleReply& reply) {
   updated();
 }
 
-void LearnerNode::transition_reply(const msg::SampleReply& reply) {
+void LearnerNode::transition_part(const msg::SampleReply& reply, bool on_time) {
+  const auto part = part_of_.find(reply.request_id());
+  if (part == part_of_.end()) {  // of a batch long given up
+    ++rejected_["unrequested_reply"];
+    return;
+  }
+  const auto [batch_id, shard] = part->second;
+  part_of_.erase(part);
+  const auto found = batches_.find(batch_id);
+  if (found == batches_.end() || found->second.have[shard]) {
+    ++rejected_["unrequested_reply"];
+    return;
+  }
+  Batch& b = found->second;
+  // The next batch is asked for when this one is done (trained on, or given up), so that the
+  // pipeline stays full whatever the shards' speeds; a late part's batch is not the pipeline's.
+  const bool live = b.live && on_time;
   const core::ModelLayout layout = model_->layout();
   const int action_dim = layout.discrete ? 1 : layout.action_dim;
-  std::string why = wire::from_reply(reply, layout.obs_dim, action_dim, batch_data_);
-  if (why.empty() && batch_data_.size() != static_cast<int>(batch_)) why = "wrong_batch";
-  if (why.empty()) why = batch_problem(layout);
+  core::TransitionBatch& data = b.parts[shard];
+  std::string why = wire::from_reply(reply, layout.obs_dim, action_dim, data);
+  if (why.empty() && data.size() != static_cast<int>(b.portions[shard])) why = "wrong_batch";
+  if (why.empty()) why = batch_problem(layout, data);
   if (!why.empty()) {
     ++rejected_["reply_" + why];
+    // The batch cannot be completed: its other parts are dropped when they come.
+    std::erase_if(part_of_, [&](const auto& p) { return p.second.first == batch_id; });
+    batches_.erase(found);
+    if (live) request();
     return;
+  }
+  shard_sizes_[shard] = reply.table_size();
+  b.have[shard] = true;
+  if (--b.missing > 0) return;
+  if (b.live) request();
+  learn_transitions(batch_id);
+}
+
+void LearnerNode::learn_transitions(std::uint64_t batch_id) {
+  Batch& b = batches_.at(batch_id);
+  std::vector<core::ShardPart> parts;
+  if (b.parts.size() == 1) {
+    std::swap(batch_data_, b.parts[0]);
+  } else {
+    for (std::size_t r = 0; r < b.parts.size(); ++r) parts.push_back({&b.parts[r], b.portions[r]});
+    if (const std::string why = core::merge_shard_batches(parts, batch_data_); !why.empty()) {
+      ++rejected_["reply_" + why];
+      batches_.erase(batch_id);
+      return;
+    }
   }
   const core::ReplaySpec replay = options_.algorithm->replay();
   const double expected_updates = std::max(
@@ -312,25 +431,35 @@ void LearnerNode::transition_reply(const msg::SampleReply& reply) {
   const float progress = static_cast<float>(std::min(1.0, static_cast<double>(updates_) / expected_updates));
   transition_learner_->learn(batch_data_, progress, new_priorities_, metrics_);
   if (replay.prioritized()) {
-    msg::Priorities p;
-    core::dds::stamp(options_.id, p);
-    p.table(options_.table);
-    p.keys(batch_data_.keys);
-    p.values(new_priorities_);
-    priorities_->write(p, Clock::now() + std::chrono::seconds(5));
+    // Each shard gets the priorities of its own keys (the parts lie side by side, in shard order).
+    std::size_t at = 0;
+    for (std::size_t r = 0; r < b.portions.size(); ++r) {
+      const std::size_t n = b.portions[r];
+      if (n == 0) continue;
+      msg::Priorities p;
+      core::dds::stamp(options_.id, p);
+      p.table(options_.table);
+      p.keys(std::vector<core::Key>(batch_data_.keys.begin() + static_cast<long>(at),
+                                             batch_data_.keys.begin() + static_cast<long>(at + n)));
+      p.values(std::vector<double>(new_priorities_.begin() + static_cast<long>(at),
+                                   new_priorities_.begin() + static_cast<long>(at + n)));
+      priorities_[r]->write(p, Clock::now() + std::chrono::seconds(5));
+      at += n;
+    }
   }
+  batches_.erase(batch_id);
   updated();
 }
 
-std::string LearnerNode::batch_problem(const core::ModelLayout& layout) const {
+std::string LearnerNode::batch_problem(const core::ModelLayout& layout, const core::TransitionBatch& batch) const {
   // The network's own limits: an action index it has a Q value for, a discount in [0, 1].
   if (layout.discrete) {
-    for (Eigen::Index j = 0; j < batch_data_.action.cols(); ++j) {
-      const float a = batch_data_.action(0, j);
+    for (Eigen::Index j = 0; j < batch.action.cols(); ++j) {
+      const float a = batch.action(0, j);
       if (!(a >= 0 && a < static_cast<float>(layout.action_dim)) || a != std::floor(a)) return "bad_action";
     }
   }
-  if (!((batch_data_.discount.array() >= 0).all() && (batch_data_.discount.array() <= 1).all())) return "bad_discount";
+  if (!((batch.discount.array() >= 0).all() && (batch.discount.array() <= 1).all())) return "bad_discount";
   return "";
 }
 
@@ -390,6 +519,11 @@ void LearnerNode::fill_status(msg::Status& s) {
                      {"snapshots", static_cast<double>(snapshots_written_)},
                      {"snapshot_failures", static_cast<double>(snapshot_failures_)},
                      {"snapshot_ms", snapshot_ms_}};
+  if (shard_sizes_.size() > 1) {
+    for (std::size_t r = 0; r < shard_sizes_.size(); ++r) {
+      c.push_back({"shard_size." + std::to_string(r), static_cast<double>(std::max<std::int64_t>(0, shard_sizes_[r]))});
+    }
+  }
   for (const auto& [why, n] : rejected_) c.push_back({"rejected_" + why, static_cast<double>(n)});
   c.insert(c.end(), metrics_.begin(), metrics_.end());
   wire::set_counters(c, s);

@@ -13,6 +13,12 @@
 // Transitions (dqn): requests batches of replay.batch_size and returns new priorities for
 // prioritized tables.
 //
+// Replay shards (core/replay_shards.hpp): with `replay_shards` > 1 every batch is asked of all
+// shards at once, each for its part in proportion to the transitions it last reported
+// holding; the batch is trained on when every part has come (merge_shard_batches: importance
+// weights of the draw as it happened), and each shard gets back the priorities of its own keys.
+// Rollout chunks are asked of each shard's queue, `inflight` requests per shard.
+//
 // Snapshots (learner/learner_snapshot.hpp: weights, learner state, counters, statistics) go to
 // `snapshot_dir` through core::io::SnapshotStore (the newest two kept): once at a fresh start,
 // every `snapshot_seconds`, on a Control checkpoint and on SIGTERM before it exits. At start it
@@ -32,6 +38,7 @@
 #include <set>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "core/chunk_validator.hpp"
 #include "core/dds/node.hpp"
@@ -48,7 +55,8 @@ struct LearnerNodeOptions {
   Problem problem;
   std::uint64_t seed = 1;
   int publish_every = 1;  // updates between Parameters
-  int inflight = 4;       // sample requests kept outstanding
+  int inflight = 4;       // batches (rollouts: requests per shard) kept outstanding
+  int replay_shards = 1;  // fleet.replay_shards
   // Rollouts.
   int chunks_per_update = 1;
   int max_policy_lag = 0;
@@ -86,15 +94,24 @@ class LearnerNode final : public core::dds::NodeWork {
   void finish() override;
 
  private:
-  void request();
+  // Asks for one batch: of every shard its part (transitions), or one rollout request of
+  // `shard`'s queue.
+  void request(std::uint32_t shard = 0);
+  // Writes one request for `size` items to `shard`; its id, or nothing when it could not be written.
+  std::optional<std::uint64_t> send_request(std::uint32_t shard, std::uint32_t size);
+  // Asks for what a fresh pipeline holds: `inflight` batches (rollouts: per shard).
+  void fill_pipeline();
   // Forgets the outstanding requests and asks for `inflight` batches again.
   void reissue(const char* why);
   // Notices a restarted replay, and requests that went unanswered.
   void watch_replay();
   // Why a sampled batch does not fit the network ("" when it does).
-  std::string batch_problem(const core::ModelLayout& layout) const;
+  std::string batch_problem(const core::ModelLayout& layout, const core::TransitionBatch& batch) const;
   void rollout_reply(msg::SampleReply& reply);
-  void transition_reply(const msg::SampleReply& reply);
+  // One shard's part of a batch of transitions; `on_time`: it answers a request still
+  // outstanding (not one asked again).
+  void transition_part(const msg::SampleReply& reply, bool on_time);
+  void learn_transitions(std::uint64_t batch_id);
   void updated();
   void publish();
   // Takes the newest snapshot that verifies into the model, the learner and the counters;
@@ -113,14 +130,34 @@ class LearnerNode final : public core::dds::NodeWork {
   std::unique_ptr<core::dds::Participant> participant_;
   std::unique_ptr<core::dds::NodeLoop> loop_;
   std::unique_ptr<core::dds::Writer<msg::Parameters>> parameters_;
-  std::unique_ptr<core::dds::Writer<msg::SampleRequest>> requests_;
-  std::unique_ptr<core::dds::Writer<msg::Priorities>> priorities_;
+  // One per replay shard (one, on the unsharded topics, without shards).
+  std::vector<std::unique_ptr<core::dds::Writer<msg::SampleRequest>>> requests_;
+  std::vector<std::unique_ptr<core::dds::Writer<msg::Priorities>>> priorities_;
   std::unique_ptr<core::dds::Reader<msg::SampleReply>> replies_;
   std::unique_ptr<core::dds::Reader<msg::ReplayProgress>> progress_;
-  std::optional<std::pair<std::uint32_t, std::uint32_t>> replay_;  // the replay's index and incarnation
-  std::map<std::uint64_t, std::chrono::steady_clock::time_point> outstanding_;  // request id -> sent
+  std::map<std::uint32_t, std::uint32_t> replays_;  // shard -> the incarnation heard last
+  struct Asked {
+    std::chrono::steady_clock::time_point sent;
+    std::uint32_t shard = 0;  // whose answer it waits for
+  };
+  std::map<std::uint64_t, Asked> outstanding_;  // by request id
+  // Transitions: a batch being gathered, part by part. `live`: one of the pipeline's (not
+  // replaced by a reissue): when it is done, another is asked for in its place.
+  struct Batch {
+    std::vector<std::uint32_t> portions;  // per shard
+    std::vector<core::TransitionBatch> parts;
+    std::vector<bool> have;
+    std::uint32_t missing = 0;
+    bool live = true;
+  };
+  std::map<std::uint64_t, Batch> batches_;  // by batch id, oldest first
+  std::map<std::uint64_t, std::pair<std::uint64_t, std::uint32_t>> part_of_;  // request id -> (batch, shard)
+  static constexpr std::size_t kMaxBatchesKept = 256;  // replaced ones whose parts may still come
+  std::uint64_t next_batch_ = 0;
+  std::vector<std::int64_t> shard_sizes_;  // as each shard last reported (-1: not yet)
+  std::vector<bool> answered_;             // per shard: a reply came from its current life
   core::ChunkExpectation expect_;
-  std::set<std::uint64_t> asked_again_;  // request ids replaced by a reissue, oldest first
+  std::map<std::uint64_t, std::uint32_t> asked_again_;  // request ids replaced by a reissue (oldest first) -> shard
   static constexpr std::size_t kMaxAskedAgain = 1024;
   std::uint64_t reissued_ = 0, late_replies_ = 0;
   double next_match_report_ = 0.0;  // loop seconds of the next "no replay yet" warning
@@ -147,7 +184,7 @@ class LearnerNode final : public core::dds::NodeWork {
   std::chrono::steady_clock::time_point next_snapshot_{};
   std::uint64_t snapshots_written_ = 0, snapshot_failures_ = 0;
   double snapshot_ms_ = 0;  // the last one's
-  bool requested_ = false, answered_ = false;  // answered_: a reply came from this replay's life
+  bool requested_ = false;
   std::chrono::steady_clock::time_point issued_at_{};
   std::chrono::steady_clock::time_point last_update_{};  // or the first request, before any
   std::chrono::steady_clock::duration first_reply_wait_ = std::chrono::seconds(1);

@@ -6,6 +6,7 @@
 #include "core/dds/wire.hpp"
 #include "core/paths.hpp"
 #include "core/log.hpp"
+#include "core/replay_shards.hpp"
 
 namespace ddsrl::replay {
 
@@ -33,17 +34,26 @@ constexpr auto kProgressEvery = std::chrono::milliseconds(500);
 
 ReplayService::ReplayService(ReplayServiceOptions options)
     : options_(std::move(options)), ingest_(options_.n_step, options_.gamma) {
+  if (options_.shards < 1 || options_.shards > core::kMaxReplayShards ||
+      options_.id.index >= static_cast<std::uint32_t>(options_.shards)) {
+    throw std::invalid_argument("replay shard " + std::to_string(options_.id.index) + " of " +
+                                std::to_string(options_.shards) + ": the index must be below the shard count (1.." +
+                                std::to_string(core::kMaxReplayShards) + ")");
+  }
   for (const TableOptions& t : options_.tables) tables_.push_back(std::make_unique<Table>(t));
   if (!options_.snapshot_dir.empty()) {
-    store_ = std::make_unique<core::io::SnapshotStore>(options_.snapshot_dir, "replay");
+    // Shards share the run's snapshot folder under names of their own.
+    const std::string name = options_.shards > 1 ? "replay-shard" + std::to_string(options_.id.index) : "replay";
+    store_ = std::make_unique<core::io::SnapshotStore>(options_.snapshot_dir, name);
     restore();
   }
   last_snapshot_ = Clock::now();
   participant_ = std::make_unique<core::dds::Participant>(options_.dds);
   loop_ = std::make_unique<core::dds::NodeLoop>(*participant_, options_.id, signal_);
-  experience_ = participant_->reader<msg::Experience>(core::dds::profile::kExperienceReader, &signal_);
-  requests_ = participant_->reader<msg::SampleRequest>(core::dds::profile::kRequestReader, &signal_);
-  priorities_ = participant_->reader<msg::Priorities>(core::dds::profile::kRequestReader, &signal_);
+  const int shard = options_.shards > 1 ? static_cast<int>(options_.id.index) : core::dds::kUnsharded;
+  experience_ = participant_->reader<msg::Experience>(core::dds::profile::kExperienceReader, &signal_, shard);
+  requests_ = participant_->reader<msg::SampleRequest>(core::dds::profile::kRequestReader, &signal_, shard);
+  priorities_ = participant_->reader<msg::Priorities>(core::dds::profile::kRequestReader, &signal_, shard);
   replies_ = participant_->writer<msg::SampleReply>(core::dds::profile::kReplyWriter);
   progress_ = participant_->writer<msg::ReplayProgress>(core::dds::profile::kStatusWriter);
   core::log::info() << "participant and endpoints up";
@@ -331,8 +341,9 @@ std::string ReplayService::checkpoint(const std::string& path) {
   }
   std::error_code ec;
   std::filesystem::create_directories(base.parent_path(), ec);
+  const std::string shard = options_.shards > 1 ? ".shard-" + std::to_string(options_.id.index) : "";
   for (auto& t : tables_) {
-    const std::string file = base.string() + "." + t->options().name + ".table";
+    const std::string file = base.string() + shard + "." + t->options().name + ".table";
     std::ofstream out(file, std::ios::binary);
     t->save(out);
     if (!out) return "could not write " + file;

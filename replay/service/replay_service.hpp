@@ -52,7 +52,11 @@ namespace ddsrl::replay {
 
 struct ReplayServiceOptions {
   core::dds::ParticipantOptions dds;
-  core::dds::NodeId id;  // role "replay"
+  core::dds::NodeId id;  // role "replay"; its index is its shard
+  // Replay shards (core/replay_shards.hpp): with more than one, this service is shard id.index
+  // of `shards`: it reads the experience, requests and priorities of its own shard's topics,
+  // and snapshots and checkpoints under names of its own.
+  int shards = 1;
   core::ChunkExpectation expect;
   // Transition tables, each fed every transition (names must be unique).
   std::vector<TableOptions> tables;

@@ -213,10 +213,19 @@ def test_replay_killed_twice(launch, ddsrl, domain, wait_for, when):
     assert replay.get("restored_steps") == snap["steps"], f"life 2 restored the same snapshot: {replay}"
     assert replay.get("missing_steps") == 0 and replay.get("missing_chunks") == 0, f"no chunk missing: {replay}"
     assert f.summary.get("transitions_lost") == 0 and recovery.get("transitions_lost") == 0, recovery
+    # Every actor saw the restarts; one whose turn to resend had not come when life 1 was
+    # killed mid-resend may never have heard of life 1 at all (its first ReplayProgress still on
+    # the way: seen once here), and resends everything to life 2 alone, which the checks above
+    # hold. Some actor resent to life 1 (its redelivered_steps), so some actor saw both.
+    seen = {}
     for key, p in f.processes.items():
         if key.startswith("actor-"):
             resend = p["counters"].get("resend", {})
-            assert resend.get("replay_restarts") == 2, f"{key} saw both restarted replays: {resend}"
+            seen[key] = resend.get("replay_restarts")
+            assert seen[key] in (1, 2), f"{key} saw the restarted replays: {resend}"
             assert resend.get("overflow") == 0, f"{key} never dropped a chunk it might have to resend: {resend}"
+    assert 2 in seen.values(), f"an actor saw both restarted replays: {seen}"
+    if when == "after_resend":
+        assert set(seen.values()) == {2}, f"every actor resent to life 1 and saw life 2: {seen}"
     assert code == 0 and f.summary.get("target_reached") is True, \
         f"the run reaches 475 after both replay restarts (exit {code}: {f.summary.get('reason')})"
