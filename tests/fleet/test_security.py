@@ -1,6 +1,7 @@
 """DDS Security (README "Security"): `ddsrl security init` and a fleet that runs with it.
 
-test_secured_fleet_learns: a CartPole PPO fleet with --security reaches 475.
+test_secured_fleet_learns: a CartPole PPO fleet with --security reaches 475 (test_secured_shards: a
+DQN fleet with two replay shards, their own topics in the permissions).
 
 test_handshake_stall: a process whose DDS Security handshakes never end (Fast DDS 2.9's stall,
 made on purpose) is restarted with a new participant, and the run still learns.
@@ -70,6 +71,23 @@ def test_secured_fleet_learns(launch, ddsrl, tmp_path):
     replay = f.processes["replay-0"]["counters"]
     assert set(replay.get("chunks_from", {})) == {"0", "1", "2"}, f"every actor's chunks reached the replay: {replay}"
     assert replay.get("rejected", 1) == 0, f"the replay rejected nothing: {replay}"
+
+
+@pytest.mark.timeout(240)
+def test_secured_shards(launch, ddsrl, tmp_path):
+    # Replay shards' own topics (ddsrl/experience/shard-r, ...) are in the permissions that
+    # `security init` writes: a secured sharded fleet learns, each shard hearing its actors.
+    keystore = init(ddsrl, str(tmp_path / "keystore"))
+    f = launch("secure-shards", "cartpole_dqn.yaml", "--actors", "2", "--set", "fleet.replay_shards=2",
+               "--security", keystore)
+    code = f.finish(200)
+    print(json.dumps(f.summary))
+    assert code == 0 and f.summary.get("target_reached") is True, \
+        f"the secured sharded fleet reaches 475 (exit {code}: {f.summary.get('reason')})"
+    for r in (0, 1):
+        replay = f.processes[f"replay-{r}"]["counters"]
+        assert set(replay.get("chunks_from", {})) == {str(r)}, f"shard {r} heard actor {r}: {replay}"
+        assert replay.get("rejected", 1) == 0 and replay.get("size", 0) > 0, replay
 
 
 @pytest.mark.timeout(240)

@@ -60,6 +60,13 @@ def test_sharded_dqn(launch):
     sizes = learner.get("shard_size", {})
     assert sizes.get("0", 0) > 0 and sizes.get("1", 0) > 0, f"the learner heard both shards' sizes: {learner}"
     assert learner.get("rejected_unrequested_reply", 0) == 0 and learner.get("rejected_not_the_runs_replay", 0) == 0, learner
+    # The rate limit holds across the shards: each shard keeps samples within its error buffer
+    # (samples_per_insert 32 + 64 x (inflight 4 + 1) = 352) of 32 per insert after its warm-up
+    # (learning_starts 1000 / 2 shards), so the run as a whole within two of them.
+    inserts = sum(c["table_replay"]["inserts"] for c in shards)
+    sampled = sum(c["table_replay"]["samples"] for c in shards)
+    assert abs(32 * (inserts - 2 * 500) - sampled) <= 2 * 352, \
+        f"{sampled} samples for {inserts} inserts: the run's ratio is 32 within the shards' error buffers"
     # Balanced actors, balanced shards: each sampled in proportion to what it holds.
     samples = [c["table_replay"]["samples"] for c in shards]
     sizes_now = [c["size"] for c in shards]

@@ -12,6 +12,7 @@
 #include "core/dds/wire.hpp"
 #include "core/paths.hpp"
 #include "core/policy.hpp"
+#include "core/replay_shards.hpp"
 #include "core/q_network.hpp"
 #include "fuzz_targets.hpp"
 #include "idl/ddsrlPubSubTypes.h"
@@ -167,7 +168,16 @@ int fuzz_sample_reply(const std::uint8_t* data, std::size_t size) {
   msg::SampleReply m;
   if (!deserialize<msg::SampleReplyPubSubType>(data + 1, size - 1, m)) return 0;
   core::TransitionBatch batch;
-  wire::from_reply(m, 4, 1, batch);
+  if (wire::from_reply(m, 4, 1, batch).empty()) {
+    // As a sharded learner takes it: one part of a batch beside another shard's, asked for a
+    // portion that data[0] may make wrong, the split by the sizes it reports.
+    const auto portion = static_cast<std::uint32_t>(batch.size()) + (data[0] % 3 == 0 ? 1u : 0u);
+    core::TransitionBatch merged;
+    core::merge_shard_batches({{&batch, portion}, {&batch, static_cast<std::uint32_t>(batch.size())}}, merged);
+    const std::uint32_t total = static_cast<std::uint32_t>(data[0]) * 257u;
+    const auto portions = core::shard_portions(total, {batch.table_size, m.table_size(), -1 + data[0] % 2});
+    if (portions[0] + portions[1] + portions[2] != total) __builtin_trap();
+  }
   const core::ChunkExpectation e = expectation(2);
   for (const msg::Experience& c : m.chunks()) core::validate_chunk(wire::view_of(c), e);
   return 0;
