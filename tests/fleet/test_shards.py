@@ -43,20 +43,24 @@ def check_shards(f, shards, actors, queue=False):
     return out
 
 
-@pytest.mark.timeout(300)
-def test_sharded_dqn(launch):
-    f = launch("shard-dqn", "cartpole_dqn.yaml", "--actors", "4", "--set", "fleet.replay_shards=2")
+def learn_sharded(launch, name, config, queue=False):
+    """A 4-actor fleet of `config` through 2 shards to its target; the shards' and the learner's counters."""
+    f = launch(name, config, "--actors", "4", "--set", "fleet.replay_shards=2")
     code = f.finish(240)
     print(json.dumps(f.summary))
     assert code == 0 and f.summary.get("target_reached") is True, \
         f"the sharded fleet reaches 475 (exit {code}: {f.summary.get('reason')}, eval {f.summary.get('eval_mean')})"
-    shards = check_shards(f, 2, 4)
+    return check_shards(f, 2, 4, queue), f.processes["learner-0"]["counters"]
+
+
+@pytest.mark.timeout(300)
+def test_sharded_dqn(launch):
+    shards, learner = learn_sharded(launch, "shard-dqn", "cartpole_dqn.yaml")
     for r, c in enumerate(shards):
         table = c.get("table_replay", {})
         assert table.get("samples", 0) > 0, f"the learner sampled from shard {r}: {c}"
         # Each shard holds half the buffer (100k / 2).
         assert c["size"] <= 50000, f"shard {r} holds at most its share: {c['size']}"
-    learner = f.processes["learner-0"]["counters"]
     sizes = learner.get("shard_size", {})
     assert sizes.get("0", 0) > 0 and sizes.get("1", 0) > 0, f"the learner heard both shards' sizes: {learner}"
     assert learner.get("rejected_unrequested_reply", 0) == 0 and learner.get("rejected_not_the_runs_replay", 0) == 0, learner
@@ -77,13 +81,7 @@ def test_sharded_dqn(launch):
 
 @pytest.mark.timeout(300)
 def test_sharded_ppo(launch):
-    f = launch("shard-ppo", "cartpole_ppo.yaml", "--actors", "4", "--set", "fleet.replay_shards=2")
-    code = f.finish(240)
-    print(json.dumps(f.summary))
-    assert code == 0 and f.summary.get("target_reached") is True, \
-        f"the sharded on-policy fleet reaches 475 (exit {code}: {f.summary.get('reason')})"
-    shards = check_shards(f, 2, 4, queue=True)
-    learner = f.processes["learner-0"]["counters"]
+    shards, learner = learn_sharded(launch, "shard-ppo", "cartpole_ppo.yaml", queue=True)
     assert learner.get("updates", 0) > 0, learner
     # Every update takes one chunk of each actor: both queues gave as many as they took.
     assert abs(shards[0]["requests_served"] - shards[1]["requests_served"]) <= 8, shards
