@@ -125,7 +125,7 @@ void add_fleet_commands(CLI::App& app, int& exit_code) {
   auto control = std::make_shared<launcher::ControlRequest>();
   CLI::App* c = app.add_subcommand("control", "send stop or checkpoint to every process of a run");
   c->add_option("command", control->command, "stop | checkpoint")->required()->check(CLI::IsMember({"stop", "checkpoint"}));
-  c->add_option("--path", control->path, "checkpoint: a relative path under RUN/checkpoints; the learner writes its policy there, the replay PATH.TABLE.table");
+  c->add_option("--path", control->path, "checkpoint: a relative path under RUN/checkpoints; the learner writes its policy there, the replay PATH.TABLE.table (a replay shard PATH.shard-R.TABLE.table)");
   c->add_option("--run", control->run, "run name (the DDS partition)")->required();
   c->add_option("--domain", control->domain, "DDS domain id")->default_val(0)->check(CLI::Range(0, core::dds::kMaxDomain));
   c->add_option("--qos", control->qos, "Fast DDS profile file (default: qos/default.xml of the data folder)");

@@ -35,6 +35,17 @@ std::vector<std::uint32_t> shard_portions(std::uint32_t batch, const std::vector
     ++out[order[i]];
     ++given;
   }
+  // Every shard that holds anything is asked for at least one, taken from the largest part: a
+  // small shard left out would never be sampled, and its rate limiter would then stop its
+  // actors for good (samples per insert).
+  const auto holders = static_cast<std::uint32_t>(std::count_if(weight.begin(), weight.end(), [](double w) { return w > 0; }));
+  if (batch >= holders) {
+    for (std::size_t r = 0; r < n; ++r) {
+      if (weight[r] <= 0 || out[r] > 0) continue;
+      *std::max_element(out.begin(), out.end()) -= 1;
+      out[r] = 1;
+    }
+  }
   return out;
 }
 
@@ -47,8 +58,11 @@ std::string merge_shard_batches(const std::vector<ShardPart>& parts, TransitionB
       obs_dim = p.batch->obs.rows();
       action_dim = p.batch->action.rows();
     }
-    if (p.batch->obs.rows() != obs_dim || p.batch->next_obs.rows() != obs_dim || p.batch->action.rows() != action_dim ||
-        p.batch->probabilities.size() != p.portion || p.batch->keys.size() != p.portion) {
+    const TransitionBatch& b = *p.batch;
+    const Eigen::Index n = p.portion;
+    if (b.obs.rows() != obs_dim || b.next_obs.rows() != obs_dim || b.action.rows() != action_dim || b.obs.cols() != n ||
+        b.next_obs.cols() != n || b.action.cols() != n || b.discount.size() != n || b.probabilities.size() != p.portion ||
+        b.keys.size() != p.portion) {
       return "wrong_sizes";
     }
     total += p.portion;

@@ -29,10 +29,12 @@ inline std::uint32_t shard_of(std::uint32_t actor, int shards) {
 }
 
 // How many of a batch of `batch` transitions to draw from each shard, given the sizes the
-// shards last reported (`sizes[r]`, 0 or negative: unknown). Proportional to the sizes, rounded
-// by largest remainder so that the portions sum to `batch` exactly (ties to the lower shard);
-// while any size is unknown, an equal split (the same rounding) so that a shard not yet heard
-// from is asked too. A shard that reports 0 gets nothing. Empty `sizes`: empty result.
+// shards last reported (`sizes[r]`; negative: not known yet). Proportional to the sizes, rounded
+// by largest remainder so that the portions sum to `batch` exactly (ties to the lower shard),
+// and every shard of a size above 0 gets at least 1 when the batch has room for that (a small
+// shard is never left out for good). While any size is unknown, or every one is 0, an equal
+// split (the same rounding), so that a shard not yet heard from is asked too. Otherwise a shard
+// of size 0 gets nothing. Empty `sizes`: empty result.
 std::vector<std::uint32_t> shard_portions(std::uint32_t batch, const std::vector<std::int64_t>& sizes);
 
 // One shard's part of a batch: what it sampled, and the portion it was asked for out of
@@ -44,9 +46,10 @@ struct ShardPart {
 
 // Lays the parts side by side into `out` (part 0's columns first) with the probabilities of the
 // whole draw: p(i) = portion / total x the shard's own p(i), and table_size the sum of the
-// shards'. Returns "" on success, or why the parts do not fit together ("empty", "wrong_sizes":
-// a part of another width or with a row count other than its portion), leaving `out`
-// unspecified.
+// shards'. Parts with portion 0 are left out. Returns "" on success, or why the parts do not
+// fit together ("empty": no part; "wrong_sizes": a part whose columns, rewards, discounts,
+// keys or probabilities are not its portion, or of another observation or action width than
+// the first), leaving `out` unspecified.
 std::string merge_shard_batches(const std::vector<ShardPart>& parts, TransitionBatch& out);
 
 }  // namespace ddsrl::core

@@ -84,6 +84,10 @@ learner::LearnerNodeOptions learner_options(const RunConfig& c, const FleetArgs&
   o.publish_every = c.fleet.publish_every;
   o.inflight = c.fleet.inflight;
   o.replay_shards = c.fleet.replay_shards;
+  if (c.algorithm->experience() == core::ExperienceKind::kTransitions) {
+    const auto shards = static_cast<std::int64_t>(c.fleet.replay_shards);
+    o.shard_capacity = (static_cast<std::int64_t>(c.algorithm->replay().buffer_size) + shards - 1) / shards;  // as replay_options
+  }
   o.chunks_per_update = c.fleet.actors;
   o.max_policy_lag = c.fleet.max_policy_lag;
   o.checkpoint_metadata = policy_metadata(c, 0);

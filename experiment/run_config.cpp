@@ -67,6 +67,17 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
                             std::to_string(fc.actors) + ": actor i feeds shard i mod replay_shards, so a shard beyond " +
                             "the actors would never hold anything");
   }
+  if (!rollouts && fc.replay_shards > 1) {
+    // Every batch draws from every shard that holds anything, each its part of the batch.
+    const core::ReplaySpec r = c.algorithm->replay();
+    const long share = (r.buffer_size + fc.replay_shards - 1) / fc.replay_shards;
+    if (r.batch_size < fc.replay_shards || r.batch_size > share) {
+      throw core::ConfigError(c.path + ": " + c.algorithm_name + ".batch_size " + std::to_string(r.batch_size) +
+                              " with fleet.replay_shards " + std::to_string(fc.replay_shards) +
+                              ": a batch must have a transition for every shard and fit one shard's share of " +
+                              c.algorithm_name + ".buffer_size (" + std::to_string(share) + ")");
+    }
+  }
   // An off-policy actor's chunk is chunk_steps vector steps of its envs: one longer than the
   // replay takes in (core::ChunkExpectation) would be built, sent and always refused.
   const long max_chunk = core::ChunkExpectation{}.max_steps;

@@ -192,7 +192,7 @@ ddsrl_pytest(fleet_imitation_learner_sigkill fleet/test_imitation.py "test_dagge
 ddsrl_pytest(fleet_shards_dqn fleet/test_shards.py "test_sharded_dqn" 330 DOMAIN 165)
 ddsrl_pytest(fleet_shards_ppo fleet/test_shards.py "test_sharded_ppo" 330 DOMAIN 166)
 ddsrl_pytest(fleet_shards_sigkill fleet/test_shards.py "test_shard_sigkill" 330 DOMAIN 167)
-ddsrl_pytest(fleet_shards_refused fleet/test_shards.py "test_too_many_shards" 90 DOMAIN 168)
+ddsrl_pytest(fleet_shards_refused fleet/test_shards.py "test_too_many_shards" 120 DOMAIN 168)
 
 # A fleet across three network namespaces over UDP, and the same through a lossy transport.
 ddsrl_pytest(fleet_netns fleet/test_netns.py "test_netns_fleet" 500 DOMAIN 116)
@@ -305,7 +305,8 @@ ddsrl_test(replay_requests_test SOURCES fleet/replay_requests_test.cpp LIBS ddsr
 target_compile_definitions(replay_requests_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            DDSRL_BINARY="$<TARGET_FILE:ddsrl>")
 add_dependencies(replay_requests_test ddsrl)
-# A real learner with two replay shards played by the test process: batches in parts, refusals.
+# A real learner with two replay shards played by the test process (batches in parts, refusals,
+# a shard's restart), and a real replay as one shard of two.
 ddsrl_test(sharded_learner_test SOURCES fleet/sharded_learner_test.cpp LIBS ddsrl_launcher)
 target_compile_definitions(sharded_learner_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            DDSRL_BINARY="$<TARGET_FILE:ddsrl>")

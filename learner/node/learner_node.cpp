@@ -142,7 +142,7 @@ int LearnerNode::run() {
 
 void LearnerNode::reissue(const char* why) {
   if (!outstanding_.empty()) {
-    core::log::info() << "asking again for the " << outstanding_.size() << " outstanding batches: " << why;
+    core::log::info() << "asking again for the " << outstanding_.size() << " outstanding requests: " << why;
   }
   reissued_ += outstanding_.size();
   // Their replies may still come (a slow replay, a long poll of the queue): data all the same.
@@ -152,19 +152,59 @@ void LearnerNode::reissue(const char* why) {
   // A batch gathering its parts still completes with late ones, but no longer stands for one
   // of the pipeline's: those are asked for anew.
   for (auto& [id, b] : batches_) b.live = false;
-  while (batches_.size() > kMaxBatchesKept) {
-    std::erase_if(part_of_, [&](const auto& p) { return p.second.first == batches_.begin()->first; });
-    batches_.erase(batches_.begin());
-  }
+  while (batches_.size() > kMaxBatchesKept) retire_batch(batches_.begin()->first);
   fill_pipeline();
   // On-policy actors collect one chunk per version and then wait for the next: if the chunks
   // the lost replies carried are gone, only a new version makes them collect again.
   if (kind_ == core::ExperienceKind::kRollouts) publish();
 }
 
+void LearnerNode::reask_shard(std::uint32_t shard, const char* why) {
+  std::vector<std::uint64_t> ids;
+  for (const auto& [id, asked] : outstanding_) {
+    if (asked.shard == shard) ids.push_back(id);
+  }
+  if (!ids.empty()) core::log::info() << "asking replay shard " << shard << " again for " << ids.size() << " requests: " << why;
+  reissued_ += ids.size();
+  for (std::uint64_t id : ids) {
+    // Its reply may still come: a batch takes whichever of the two answers comes first.
+    outstanding_.erase(id);
+    asked_again_.emplace(id, shard);
+    if (kind_ == core::ExperienceKind::kRollouts) {
+      send_request(shard, batch_);
+      continue;
+    }
+    const auto part = part_of_.find(id);
+    if (part == part_of_.end()) continue;
+    const std::uint64_t batch_id = part->second.first;
+    const Batch& b = batches_.at(batch_id);
+    if (const std::optional<std::uint64_t> again = send_request(shard, b.portions[shard])) {
+      part_of_[*again] = {batch_id, shard};
+    } else {
+      const bool live = b.live;
+      retire_batch(batch_id);  // it cannot be completed
+      if (live) request();
+    }
+  }
+  while (asked_again_.size() > kMaxAskedAgain) asked_again_.erase(asked_again_.begin());
+  issued_at_ = Clock::now();
+}
+
+void LearnerNode::retire_batch(std::uint64_t batch_id) {
+  // Parts still on their way are answers no longer waited for: late, not unrequested.
+  std::erase_if(part_of_, [&](const auto& p) {
+    if (p.second.first != batch_id) return false;
+    if (outstanding_.erase(p.first) == 1) asked_again_.emplace(p.first, p.second.second);
+    return true;
+  });
+  batches_.erase(batch_id);
+}
+
 void LearnerNode::watch_replay() {
   // A replay that restarted (a new incarnation on its progress topic) knows none of the
-  // requests its earlier life had: ask again. So does a request that was never answered.
+  // requests its earlier life had: ask again (a shard: only its own parts, the other shards'
+  // stay as they are). So does a request that was never answered.
+  const bool sharded = answered_.size() > 1;
   msg::ReplayProgress p;
   while (progress_->take(p)) {
     if (p.run() != options_.id.run || p.role() != "replay" || p.index() >= answered_.size()) continue;
@@ -176,9 +216,22 @@ void LearnerNode::watch_replay() {
       // (it once waited the 30 s timeout here).
       answered_[p.index()] = false;
       first_reply_wait_ = std::chrono::seconds(1);
-      reissue(answered_.size() > 1 ? "a replay shard restarted" : "the replay restarted");
+      if (sharded) {
+        reask_shard(p.index(), "it restarted");
+      } else {
+        reissue("the replay restarted");
+      }
     }
     known->second = p.incarnation();
+    // What a shard holds splits the batches: from its progress too, so that a shard asked for
+    // nothing (it held nothing) is asked again once it holds something.
+    if (sharded && kind_ == core::ExperienceKind::kTransitions) {
+      if (p.items() >= 0 && p.items() <= options_.shard_capacity) {
+        shard_sizes_[p.index()] = p.items();
+      } else {
+        ++rejected_["progress_bad_items"];
+      }
+    }
   }
   const auto now = Clock::now();
   // Until the first reply of this life (of every shard), ask again soon (1 s, doubling): a
@@ -188,8 +241,21 @@ void LearnerNode::watch_replay() {
   const bool all_answered = std::all_of(answered_.begin(), answered_.end(), [](bool a) { return a; });
   if (!all_answered && requested_ && now - issued_at_ > first_reply_wait_) {
     first_reply_wait_ = std::min<Clock::duration>(2 * first_reply_wait_, kRequestTimeout);
-    reissue("no reply yet");
-    return;
+    if (!sharded) {
+      reissue("no reply yet");
+      return;
+    }
+    for (std::uint32_t r = 0; r < answered_.size(); ++r) {
+      if (!answered_[r]) reask_shard(r, "no reply yet");
+    }
+  }
+  // A batch that could not be asked for (a request not written) leaves the pipeline short:
+  // fill it up again, at most once a second.
+  if (kind_ == core::ExperienceKind::kTransitions && requested_ && now - refilled_at_ > std::chrono::seconds(1)) {
+    const auto live = std::count_if(batches_.begin(), batches_.end(), [](const auto& b) { return b.second.live; });
+    for (auto i = live; i < options_.inflight; ++i) request();
+    refills_ += static_cast<std::uint64_t>(std::max<long>(0, options_.inflight - live));
+    refilled_at_ = now;
   }
   if (kind_ == core::ExperienceKind::kRollouts && now - last_update_ > kRolloutStall) {
     last_update_ = now;
@@ -274,7 +340,7 @@ bool LearnerNode::step() {
     if (on_time) request(reply.index());
     rollout_reply(reply);
   } else {
-    transition_part(reply, on_time);
+    transition_part(reply);
   }
   return true;
 }
@@ -306,7 +372,7 @@ void LearnerNode::request(std::uint32_t shard) {
     const std::optional<std::uint64_t> rid = send_request(r, b.portions[r]);
     if (!rid) {
       // A batch missing a part can never be trained on: none of it stays asked for (the
-      // pipeline is one short until a reissue, as for any request that could not be written).
+      // pipeline is one short until watch_replay() refills it).
       for (std::uint64_t s : sent) outstanding_.erase(s);
       return;
     }
@@ -374,40 +440,40 @@ void LearnerNode::rollout_reply(msg::SampleReply& reply) {
   updated();
 }
 
-void LearnerNode::transition_part(const msg::SampleReply& reply, bool on_time) {
+void LearnerNode::transition_part(const msg::SampleReply& reply) {
   const auto part = part_of_.find(reply.request_id());
-  if (part == part_of_.end()) {  // of a batch long given up
-    ++rejected_["unrequested_reply"];
+  if (part == part_of_.end()) {  // a part of a batch done or given up, asked for again: late
+    ++late_parts_dropped_;
     return;
   }
   const auto [batch_id, shard] = part->second;
-  part_of_.erase(part);
-  const auto found = batches_.find(batch_id);
-  if (found == batches_.end() || found->second.have[shard]) {
-    ++rejected_["unrequested_reply"];
+  Batch& b = batches_.at(batch_id);
+  if (b.have[shard]) {  // the other answer of a part asked for twice came first
+    ++late_parts_dropped_;
     return;
   }
-  Batch& b = found->second;
-  // The next batch is asked for when this one is done (trained on, or given up), so that the
-  // pipeline stays full whatever the shards' speeds; a late part's batch is not the pipeline's.
-  const bool live = b.live && on_time;
   const core::ModelLayout layout = model_->layout();
   const int action_dim = layout.discrete ? 1 : layout.action_dim;
   core::TransitionBatch& data = b.parts[shard];
   std::string why = wire::from_reply(reply, layout.obs_dim, action_dim, data);
   if (why.empty() && data.size() != static_cast<int>(b.portions[shard])) why = "wrong_batch";
+  if (why.empty() && reply.table_size() > options_.shard_capacity) why = "bad_table_size";  // more than it can hold
   if (why.empty()) why = batch_problem(layout, data);
   if (!why.empty()) {
     ++rejected_["reply_" + why];
-    // The batch cannot be completed: its other parts are dropped when they come.
-    std::erase_if(part_of_, [&](const auto& p) { return p.second.first == batch_id; });
-    batches_.erase(found);
+    // The batch cannot be completed; the next is asked for in its place (the pipeline stays
+    // full), and its other parts are dropped when they come.
+    const bool live = b.live;
+    retire_batch(batch_id);
     if (live) request();
     return;
   }
   shard_sizes_[shard] = reply.table_size();
   b.have[shard] = true;
   if (--b.missing > 0) return;
+  // The next batch is asked for when this one is done (trained on, or given up), so that the
+  // pipeline stays full whatever the shards' speeds; a batch replaced by a reissue is not the
+  // pipeline's.
   if (b.live) request();
   learn_transitions(batch_id);
 }
@@ -419,10 +485,10 @@ void LearnerNode::learn_transitions(std::uint64_t batch_id) {
     std::swap(batch_data_, b.parts[0]);
   } else {
     for (std::size_t r = 0; r < b.parts.size(); ++r) parts.push_back({&b.parts[r], b.portions[r]});
+    // Each part was checked against its portion and the network as it came: a failure here
+    // is a defect, not a peer's doing.
     if (const std::string why = core::merge_shard_batches(parts, batch_data_); !why.empty()) {
-      ++rejected_["reply_" + why];
-      batches_.erase(batch_id);
-      return;
+      throw std::logic_error("replay shards' parts do not merge: " + why);
     }
   }
   const core::ReplaySpec replay = options_.algorithm->replay();
@@ -447,7 +513,7 @@ void LearnerNode::learn_transitions(std::uint64_t batch_id) {
       at += n;
     }
   }
-  batches_.erase(batch_id);
+  retire_batch(batch_id);
   updated();
 }
 
@@ -514,6 +580,8 @@ void LearnerNode::fill_status(msg::Status& s) {
                      {"requests_outstanding", static_cast<double>(outstanding_.size())},
                      {"requests_reissued", static_cast<double>(reissued_)},
                      {"late_replies", static_cast<double>(late_replies_)},
+                     {"late_parts_dropped", static_cast<double>(late_parts_dropped_)},
+                     {"pipeline_refills", static_cast<double>(refills_)},
                      {"idle_fraction", idle_fraction()},
                      {"epoch", static_cast<double>(epoch_)},
                      {"snapshots", static_cast<double>(snapshots_written_)},

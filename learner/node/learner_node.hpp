@@ -57,6 +57,8 @@ struct LearnerNodeOptions {
   int publish_every = 1;  // updates between Parameters
   int inflight = 4;       // batches (rollouts: requests per shard) kept outstanding
   int replay_shards = 1;  // fleet.replay_shards
+  // The most a shard's table holds (transitions): a reply or progress claiming more is refused.
+  std::int64_t shard_capacity = std::int64_t{1} << 40;
   // Rollouts.
   int chunks_per_update = 1;
   int max_policy_lag = 0;
@@ -103,14 +105,18 @@ class LearnerNode final : public core::dds::NodeWork {
   void fill_pipeline();
   // Forgets the outstanding requests and asks for `inflight` batches again.
   void reissue(const char* why);
+  // Asks replay shard `shard` again for what is outstanding there (its restart, or no reply
+  // yet); the other shards' requests stay as they are.
+  void reask_shard(std::uint32_t shard, const char* why);
+  // Forgets a batch done or given up: its parts still on their way become late answers.
+  void retire_batch(std::uint64_t batch_id);
   // Notices a restarted replay, and requests that went unanswered.
   void watch_replay();
   // Why a sampled batch does not fit the network ("" when it does).
   std::string batch_problem(const core::ModelLayout& layout, const core::TransitionBatch& batch) const;
   void rollout_reply(msg::SampleReply& reply);
-  // One shard's part of a batch of transitions; `on_time`: it answers a request still
-  // outstanding (not one asked again).
-  void transition_part(const msg::SampleReply& reply, bool on_time);
+  // One shard's part of a batch of transitions (the reply answers a request of ours of that shard).
+  void transition_part(const msg::SampleReply& reply);
   void learn_transitions(std::uint64_t batch_id);
   void updated();
   void publish();
@@ -159,7 +165,8 @@ class LearnerNode final : public core::dds::NodeWork {
   core::ChunkExpectation expect_;
   std::map<std::uint64_t, std::uint32_t> asked_again_;  // request ids replaced by a reissue (oldest first) -> shard
   static constexpr std::size_t kMaxAskedAgain = 1024;
-  std::uint64_t reissued_ = 0, late_replies_ = 0;
+  std::uint64_t reissued_ = 0, late_replies_ = 0, late_parts_dropped_ = 0, refills_ = 0;
+  std::chrono::steady_clock::time_point refilled_at_{};
   double next_match_report_ = 0.0;  // loop seconds of the next "no replay yet" warning
   static constexpr std::chrono::seconds kRequestTimeout{30};
   // On-policy actors collect one chunk per version and then wait for the next: this long

@@ -113,6 +113,7 @@ void ReplayService::publish_progress() {
   wire::to_message(sequencer_.positions(), p);
   p.snapshots(store_ != nullptr);
   wire::set_durable(durable_, p);
+  p.items(static_cast<long long>(items()));
   progress_->write(p, now + std::chrono::milliseconds(50));
   progress_sent_ = now;
   progress_changed_ = false;
@@ -144,6 +145,10 @@ bool ReplayService::take_experience() {
 void ReplayService::take_in(msg::Experience& chunk) {
   if (chunk.role() != "actor" || !loop_->gate().admit(chunk.role(), chunk.index(), chunk.incarnation())) {
     ++rejected_["duplicate_sender"];  // another process speaks for this actor index
+    return;
+  }
+  if (core::shard_of(chunk.index(), options_.shards) != options_.id.index) {
+    ++rejected_["wrong_shard"];  // an actor of another shard: its stream is that shard's
     return;
   }
   // Taken in, valid or not: the sender may go on (pacing is flow control, not acceptance).

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 #include <numeric>
 
@@ -31,15 +32,24 @@ TEST(ReplayShards, PortionsFollowTheSizesAndSumToTheBatch) {
   // Largest remainder: 64 x (1/3, 1/3, 1/3) = 21.33 each: one of them gets the last one.
   EXPECT_EQ(shard_portions(64, {5, 5, 5}), (std::vector<std::uint32_t>{22, 21, 21}));
   EXPECT_EQ(shard_portions(64, {10, 20, 70}), (std::vector<std::uint32_t>{6, 13, 45}));
+  // A shard far smaller than the others still gets one (else it would never be sampled, and
+  // its rate limiter would stop its actors), taken from the largest part; unless the batch
+  // cannot give every shard one.
+  EXPECT_EQ(shard_portions(64, {1000000, 1}), (std::vector<std::uint32_t>{63, 1}));
+  EXPECT_EQ(shard_portions(64, {1000000, 1, 1}), (std::vector<std::uint32_t>{62, 1, 1}));
+  EXPECT_EQ(shard_portions(2, {1000000, 1, 1}), (std::vector<std::uint32_t>{2, 0, 0}));
   EXPECT_TRUE(shard_portions(64, {}).empty());
   for (std::uint32_t batch : {1u, 7u, 64u, 256u, 65536u}) {
     for (const std::vector<std::int64_t>& sizes :
          std::vector<std::vector<std::int64_t>>{{1}, {3, 1}, {0, 9, 0}, {1, 1, 1, 1, 1}, {1000000, 1, 7}}) {
       const auto p = shard_portions(batch, sizes);
       EXPECT_EQ(sum(p), batch) << batch;
+      const auto holders = std::count_if(sizes.begin(), sizes.end(), [](std::int64_t n) { return n > 0; });
       for (std::size_t r = 0; r < sizes.size(); ++r) {
         if (sizes[r] == 0) {
           EXPECT_EQ(p[r], 0u);
+        } else if (batch >= holders) {
+          EXPECT_GE(p[r], 1u) << "every shard that holds anything is asked";
         }
       }
     }

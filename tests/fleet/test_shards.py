@@ -9,7 +9,8 @@ proportion to their sizes.
   test_shard_sigkill    one shard of a DQN fleet SIGKILLed mid-run: restarted from its snapshot,
                         its own actors resend what it lacks, nothing lost, the other shard never
                         restarted, 475 reached
-  test_too_many_shards  more shards than actors is refused before anything starts, naming the key
+  test_too_many_shards  more shards than actors, a batch smaller than the shards or larger than
+                        a shard's share of the buffer: refused before anything starts, naming the keys
 
 Each test has its own domain and partition (tests/fleet/conftest.py) and waits on conditions
 with deadlines. By hand:
@@ -59,8 +60,6 @@ def test_sharded_dqn(launch):
     for r, c in enumerate(shards):
         table = c.get("table_replay", {})
         assert table.get("samples", 0) > 0, f"the learner sampled from shard {r}: {c}"
-        # Each shard holds half the buffer (100k / 2).
-        assert c["size"] <= 50000, f"shard {r} holds at most its share: {c['size']}"
     sizes = learner.get("shard_size", {})
     assert sizes.get("0", 0) > 0 and sizes.get("1", 0) > 0, f"the learner heard both shards' sizes: {learner}"
     assert learner.get("rejected_unrequested_reply", 0) == 0 and learner.get("rejected_not_the_runs_replay", 0) == 0, learner
@@ -71,7 +70,8 @@ def test_sharded_dqn(launch):
     sampled = sum(c["table_replay"]["samples"] for c in shards)
     assert abs(32 * (inserts - 2 * 500) - sampled) <= 2 * 352, \
         f"{sampled} samples for {inserts} inserts: the run's ratio is 32 within the shards' error buffers"
-    # Balanced actors, balanced shards: each sampled in proportion to what it holds.
+    # Balanced actors, balanced shards: each sampled in proportion to what it holds (the split
+    # itself, for shards of different sizes, is sharded_learner_test's).
     samples = [c["table_replay"]["samples"] for c in shards]
     sizes_now = [c["size"] for c in shards]
     share = samples[0] / sum(samples)
@@ -128,10 +128,18 @@ def test_shard_sigkill(launch, wait_for):
             assert restarts == expected, f"{key} saw {restarts} restarts of its own shard (expected {expected})"
 
 
-def test_too_many_shards(ddsrl, configs, tmp_path, domain):
-    out = subprocess.run([ddsrl, "launch", os.path.join(configs, "cartpole_dqn.yaml"), "--actors", "2", "--set",
-                          "fleet.replay_shards=3", "--run-dir", str(tmp_path / "r"), "--domain", str(domain)],
+@pytest.mark.parametrize("settings,message", [
+    (["fleet.replay_shards=3"], "fleet.replay_shards is 3 but fleet.actors 2"),
+    (["fleet.replay_shards=0"], "replay_shards"),
+    (["fleet.replay_shards=2", "dqn.batch_size=1"], "dqn.batch_size 1 with fleet.replay_shards 2"),
+    (["fleet.replay_shards=2", "dqn.buffer_size=100", "dqn.learning_starts=10"],
+     "fit one shard's share of dqn.buffer_size (50)"),
+])
+def test_too_many_shards(ddsrl, configs, tmp_path, domain, settings, message):
+    sets = [a for s in settings for a in ("--set", s)]
+    out = subprocess.run([ddsrl, "launch", os.path.join(configs, "cartpole_dqn.yaml"), "--actors", "2", *sets,
+                          "--run-dir", str(tmp_path / "r"), "--domain", str(domain)],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode != 0, "refused"
-    assert "fleet.replay_shards is 3 but fleet.actors 2" in out.stderr, out.stderr
+    assert message in out.stderr, out.stderr
     assert not os.path.exists(tmp_path / "r" / "replay.log"), "nothing started"
