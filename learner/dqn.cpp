@@ -7,6 +7,7 @@
 #include "core/config.hpp"
 #include "core/nn/distributions.hpp"
 #include "learner/algorithm.hpp"
+#include "learner/gradient_sync.hpp"
 
 namespace ddsrl::learner {
 
@@ -37,6 +38,7 @@ DqnStats Dqn::update(const core::TransitionBatch& batch, float progress, std::ve
     weight_[j] = std::pow(static_cast<double>(batch.table_size) * batch.probabilities[j], -beta);
     max_w = std::max(max_w, weight_[j]);
   }
+  if (sync_ != nullptr) max_w = sync_->max(max_w);  // of the whole batch
   for (double& w : weight_) w /= max_w;
 
   core::QNetwork::q_values(q_, dueling_, batch.obs, cache_, q_now_);
@@ -70,6 +72,8 @@ DqnStats Dqn::update(const core::TransitionBatch& batch, float progress, std::ve
   } else {
     q_.backward(cache_, dq_, grad_);
   }
+  // Data-parallel: each part's gradient is its mean over b; their mean is the whole batch's.
+  if (sync_ != nullptr) sync_->mean(grad_);
   stats.grad_norm = nn::clip_grad_norm(grad_, c.max_grad_norm);
   adam_.step(q_.params(), grad_);
 

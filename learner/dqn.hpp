@@ -65,6 +65,12 @@ class Dqn final : public TransitionLearner {
   // the Adam state.
   void save_state(core::io::Writer& out) const override;
   void load_state(core::io::Reader& in) override;
+  // Data-parallel: the mean gradient before clipping, and PER's largest importance weight of
+  // the whole batch.
+  bool set_gradient_sync(GradientSync* sync) override {
+    sync_ = sync;
+    return true;
+  }
   long updates() const { return updates_; }
 
   const DqnConfig& config() const { return config_; }
@@ -77,6 +83,7 @@ class Dqn final : public TransitionLearner {
   DqnConfig config_;
   core::nn::Adam adam_;
   long updates_ = 0;
+  GradientSync* sync_ = nullptr;
   // Scratch.
   core::nn::Mlp<float>::Cache cache_, next_online_cache_, next_target_cache_;
   Eigen::MatrixXf q_now_, q_next_online_, q_next_target_, dq_, dhead_;

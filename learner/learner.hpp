@@ -31,6 +31,8 @@
 
 namespace ddsrl::learner {
 
+class GradientSync;  // learner/gradient_sync.hpp
+
 // On-policy: one update per rollout (or per rollouts of several actors side by side).
 class RolloutLearner {
  public:
@@ -38,6 +40,10 @@ class RolloutLearner {
   // One update on `rollout`. progress_remaining goes from 1 (start of the budget) to 0 and
   // scales the annealed rates. Sets the update's metrics in `metrics`.
   virtual void learn(const core::Rollout& rollout, float progress_remaining, core::Metrics& metrics) = 0;
+  // Data-parallel learners (learner/gradient_sync.hpp): from now on every update combines its
+  // gradient and batch statistics through `sync` (which must outlive the learner; nullptr:
+  // alone, the default). Returns false, changing nothing, when the algorithm cannot train so.
+  virtual bool set_gradient_sync(GradientSync* sync) { return sync == nullptr; }
   // See "State" above.
   virtual void save_state(core::io::Writer& out) const = 0;
   virtual void load_state(core::io::Reader& in) = 0;
@@ -52,6 +58,8 @@ class TransitionLearner {
   // `priorities` (for prioritized tables) and sets the step's metrics in `metrics`.
   virtual void learn(const core::TransitionBatch& batch, float progress, std::vector<double>& priorities,
                      core::Metrics& metrics) = 0;
+  // As RolloutLearner::set_gradient_sync().
+  virtual bool set_gradient_sync(GradientSync* sync) { return sync == nullptr; }
   // See "State" above.
   virtual void save_state(core::io::Writer& out) const = 0;
   virtual void load_state(core::io::Reader& in) = 0;

@@ -7,6 +7,7 @@
 #include "core/config.hpp"
 #include "core/nn/distributions.hpp"
 #include "learner/gae.hpp"
+#include "learner/gradient_sync.hpp"
 #include "learner/on_policy_algorithm.hpp"
 #include "learner/vtrace.hpp"
 
@@ -74,7 +75,16 @@ PpoStats Ppo::update(const core::Rollout& r, float progress_remaining) {
         cont_actions.resize(r.continuous_actions.rows(), mb);
         for (int j = 0; j < mb; ++j) cont_actions.col(j) = r.continuous_actions.col(order[start + j]);
       }
-      if (c.normalize_advantage && mb > 1) normalize_advantages(adv);
+      if (c.normalize_advantage && sync_ != nullptr) {
+        // Over the whole minibatch: every learner's part of it (as normalize_advantages).
+        double moments[3] = {adv.cast<double>().sum(), adv.cast<double>().squaredNorm(), static_cast<double>(mb)};
+        sync_->combine(GradientSync::Op::kSum, moments);
+        const double mean = moments[0] / moments[2];
+        const double var = std::max(0.0, moments[1] / moments[2] - mean * mean);
+        if (moments[2] > 1) adv = (adv.array() - static_cast<float>(mean)) / (static_cast<float>(std::sqrt(var)) + 1e-8f);
+      } else if (c.normalize_advantage && mb > 1) {
+        normalize_advantages(adv);
+      }
 
       // Policy: L = -mean(min(ratio A, clip(ratio) A)) - ent_coef mean(H).
       const Matrix& out = pi.forward(obs, pi_cache);
@@ -130,6 +140,12 @@ PpoStats Ppo::update(const core::Rollout& r, float progress_remaining) {
       vf_grad.setZero();
       vf.backward(vf_cache, dvalue, vf_grad);
 
+      // Data-parallel: each part's gradient is its mean over mb; their mean is the minibatch's.
+      if (sync_ != nullptr) {
+        sync_->mean(pi_grad);
+        sync_->mean(ls_grad);
+        sync_->mean(vf_grad);
+      }
       // One norm over all parameters, then the optimizer on each part.
       grad_norm_sum += nn::clip_grad_norm({&pi_grad, &ls_grad, &vf_grad}, c.max_grad_norm);
       pi_opt_.step(pi.params(), pi_grad, lr);
@@ -147,7 +163,14 @@ PpoStats Ppo::update(const core::Rollout& r, float progress_remaining) {
       ++batches;
     }
     stats.epochs_run = epoch + 1;
-    if (c.target_kl > 0 && epoch_batches > 0 && epoch_kl / epoch_batches > c.target_kl) break;
+    double mean_kl = epoch_batches > 0 ? epoch_kl / epoch_batches : 0.0;
+    if (sync_ != nullptr && c.target_kl > 0) {
+      // Every learner stops at the same epoch, on the KL of the whole batch.
+      double kl = mean_kl;
+      sync_->combine(GradientSync::Op::kMean, std::span<double>(&kl, 1));
+      mean_kl = kl;
+    }
+    if (c.target_kl > 0 && epoch_batches > 0 && mean_kl > c.target_kl) break;
   }
   if (batches > 0) {
     stats.policy_loss = static_cast<float>(pl_sum / batches);

@@ -71,12 +71,20 @@ class Ppo final : public RolloutLearner {
   // and value parameters.
   void save_state(core::io::Writer& out) const override;
   void load_state(core::io::Reader& in) override;
+  // Data-parallel: per minibatch the mean gradient before clipping and the advantages'
+  // normalization over the whole minibatch; per epoch the KL early stop. The parts must be of
+  // equal size, each learner's minibatches 1/L of the whole.
+  bool set_gradient_sync(GradientSync* sync) override {
+    sync_ = sync;
+    return true;
+  }
 
   const PpoConfig& config() const { return config_; }
 
  private:
   core::ActorCritic& policy_;
   PpoConfig config_;
+  GradientSync* sync_ = nullptr;
   std::mt19937_64 rng_;
   core::nn::Adam pi_opt_, log_std_opt_, vf_opt_;
   Eigen::VectorXf advantages_, returns_, current_log_prob_, current_values_;

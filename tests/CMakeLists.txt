@@ -42,6 +42,8 @@ ddsrl_test(continuous_explorer_test SOURCES actor/continuous_explorer_test.cpp L
 # The imitation behaviour: expert labels, what is executed per method (bc, dagger, dart).
 ddsrl_test(imitation_collector_test SOURCES actor/imitation_collector_test.cpp LIBS ddsrl_actor)
 ddsrl_test(trpo_test SOURCES learner/trpo_test.cpp LIBS ddsrl_learner ddsrl_actor)
+# Data-parallel learners: two on halves make one learner's updates on the whole (DQN, PPO).
+ddsrl_test(gradient_sync_test SOURCES learner/gradient_sync_test.cpp LIBS ddsrl_learner ddsrl_actor)
 # Every algorithm's learner restored from a snapshot makes bit-identical updates.
 ddsrl_test(learner_state_test SOURCES learner/learner_state_test.cpp LIBS ddsrl_learner ddsrl_actor)
 # A learner process's snapshot: restored exactly, hostile ones refused, the previous one after a crash.
@@ -282,7 +284,9 @@ foreach(_node IN LISTS _collected)
     continue()
   endif()
   string(REGEX REPLACE "::.*" "" _file "${_node}")
-  if(NOT _node IN_LIST _registered AND NOT _file IN_LIST _registered)
+  # A registered test function runs all of its parameters (no [id]: pytest runs every one).
+  string(REGEX REPLACE "\\[.*" "" _function "${_node}")
+  if(NOT _node IN_LIST _registered AND NOT _file IN_LIST _registered AND NOT _function IN_LIST _registered)
     list(APPEND _unregistered "${_node}")
   endif()
 endforeach()

@@ -134,7 +134,7 @@ def test_shard_sigkill(launch, wait_for):
     (["fleet.replay_shards=2", "dqn.batch_size=1"], "dqn.batch_size 1 with fleet.replay_shards 2"),
     (["fleet.replay_shards=2", "dqn.buffer_size=100", "dqn.learning_starts=10"],
      "fit one shard's share of dqn.buffer_size (50)"),
-])
+], ids=["more_than_actors", "none", "batch_below_shards", "batch_above_share"])
 def test_too_many_shards(ddsrl, configs, tmp_path, domain, settings, message):
     sets = [a for s in settings for a in ("--set", s)]
     out = subprocess.run([ddsrl, "launch", os.path.join(configs, "cartpole_dqn.yaml"), "--actors", "2", *sets,
