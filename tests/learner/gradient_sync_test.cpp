@@ -14,6 +14,7 @@
 #include "core/config.hpp"
 #include "envs/registry.hpp"
 #include "learner/algorithm.hpp"
+#include "small_problem.hpp"
 
 using namespace ddsrl;
 
@@ -46,18 +47,7 @@ TEST(InProcessSyncGroup, EveryMemberGetsTheCombinedValues) {
   }
 }
 
-learner::Problem problem_of(const envs::VectorEnv& env) {
-  const envs::EnvSpec& spec = env.spec();
-  learner::Problem p;
-  p.network.obs_dim = spec.observation_space.flat_size();
-  p.network.discrete = spec.action_space.is_discrete();
-  p.network.action_dim = p.network.discrete ? spec.action_space.n : spec.action_space.flat_size();
-  p.network.hidden = {16, 16};
-  p.obs_low.assign(spec.observation_space.low.begin(), spec.observation_space.low.end());
-  p.obs_high.assign(spec.observation_space.high.begin(), spec.observation_space.high.end());
-  p.total_env_steps = 10000;
-  return p;
-}
+using testing_learner::small_problem;
 
 std::shared_ptr<learner::Algorithm> algorithm(const std::string& name, const std::string& section) {
   core::ConfigNode root = core::ConfigNode::load_string(name + ": " + section + "\n", "test.yaml");
@@ -97,7 +87,7 @@ void expect_near(const std::vector<float>& a, const std::vector<float>& b, const
 TEST(GradientSync, TwoDqnLearnersOnHalvesMakeTheWholeBatchesUpdates) {
   const auto dqn = algorithm("dqn", "{batch_size: 64, sampler: prioritized, target_update_every: 2, learning_rate: 0.01}");
   auto env = envs::make_vector_env("CartPole-v1", 1);
-  const learner::Problem p = problem_of(*env);
+  const learner::Problem p = small_problem(*env);
   std::mt19937_64 rng(5);
   std::normal_distribution<float> normal(0.0f, 1.0f);
   std::uniform_real_distribution<double> prob(0.001, 0.05);
@@ -197,7 +187,7 @@ TEST(GradientSync, TwoPpoLearnersOnHalvesMakeTheWholeRolloutsUpdates) {
   const auto whole_ppo = algorithm("ppo", "{" + common + ", minibatch_size: 128}");
   const auto part_ppo = algorithm("ppo", "{" + common + ", minibatch_size: 64}");
   auto env0 = envs::make_vector_env("CartPole-v1", 1), env1 = envs::make_vector_env("CartPole-v1", 1);
-  const learner::Problem p = problem_of(*env0);
+  const learner::Problem p = small_problem(*env0);
   auto behaviour_model = whole_ppo->make_model(p, 99);
   auto& behaviour = dynamic_cast<core::ActorCritic&>(*behaviour_model);
   actor::RolloutCollector c0(*env0, behaviour, 64, 1), c1(*env1, behaviour, 64, 2);
@@ -233,7 +223,7 @@ TEST(GradientSync, TwoPpoLearnersOnHalvesMakeTheWholeRolloutsUpdates) {
 TEST(GradientSync, AnAlgorithmThatCannotSaysSo) {
   const auto a2c = algorithm("a2c", "{}");
   auto env = envs::make_vector_env("CartPole-v1", 1);
-  const learner::Problem p = problem_of(*env);
+  const learner::Problem p = small_problem(*env);
   auto model = a2c->make_model(p, 1);
   auto learner = a2c->make_rollout_learner(*model, p, 1);
   learner::InProcessSyncGroup group(1);

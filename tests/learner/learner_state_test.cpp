@@ -15,6 +15,7 @@
 #include "core/io/snapshot_file.hpp"
 #include "envs/registry.hpp"
 #include "learner/algorithm.hpp"
+#include "small_problem.hpp"
 
 using namespace ddsrl;
 
@@ -31,22 +32,7 @@ std::ostream& operator<<(std::ostream& out, const Case& c) { return out << c.nam
 
 constexpr int kBefore = 4, kAfter = 4;  // updates before and after the snapshot
 
-learner::Problem problem_of(const envs::VectorEnv& env) {
-  const envs::EnvSpec& spec = env.spec();
-  learner::Problem p;
-  p.network.obs_dim = spec.observation_space.flat_size();
-  p.network.discrete = spec.action_space.is_discrete();
-  p.network.action_dim = p.network.discrete ? spec.action_space.n : spec.action_space.flat_size();
-  p.network.hidden = {16, 16};
-  p.obs_low.assign(spec.observation_space.low.begin(), spec.observation_space.low.end());
-  p.obs_high.assign(spec.observation_space.high.begin(), spec.observation_space.high.end());
-  if (!p.network.discrete) {
-    p.action_low.assign(spec.action_space.low.begin(), spec.action_space.low.end());
-    p.action_high.assign(spec.action_space.high.begin(), spec.action_space.high.end());
-  }
-  p.total_env_steps = 10000;
-  return p;
-}
+using testing_learner::small_problem;
 
 // The whole state of a model and a learner as bytes: equal bytes, equal state.
 template <class Learner>
@@ -123,7 +109,7 @@ TEST_P(LearnerState, RestoredLearnerMakesBitIdenticalUpdates) {
   core::ConfigNode root = core::ConfigNode::load_string(c.algorithm + ": " + c.section + "\n", "test.yaml");
   const auto algorithm = learner::find_algorithm(c.algorithm).configure(root.child(c.algorithm));
   auto env = envs::make_vector_env(c.env, 2);
-  const learner::Problem p = problem_of(*env);
+  const learner::Problem p = small_problem(*env);
   constexpr std::uint64_t kSeed = 11;
   auto model = algorithm->make_model(p, kSeed);
 
@@ -224,7 +210,7 @@ TEST(LearnerStateErrors, AnotherAlgorithmsStateIsRefused) {
   const auto ppo = learner::find_algorithm("ppo").configure(root.child("ppo"));
   const auto a2c = learner::find_algorithm("a2c").configure(root.child("a2c"));
   auto env = envs::make_vector_env("CartPole-v1", 1);
-  const learner::Problem p = problem_of(*env);
+  const learner::Problem p = small_problem(*env);
   auto model = ppo->make_model(p, 1);
   auto learner_ppo = ppo->make_rollout_learner(*model, p, 1);
   auto learner_a2c = a2c->make_rollout_learner(*model, p, 1);
