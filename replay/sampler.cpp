@@ -6,19 +6,25 @@
 
 namespace ddsrl::replay {
 
+namespace {
+[[noreturn]] void outside_window(const char* sampler, Key key) {
+  throw std::logic_error(std::string(sampler) + " sampler: key " + std::to_string(key) +
+                         " shares its slot with a held key (keys further apart than the window)");
+}
+}  // namespace
+
 void UniformSampler::insert(Key key, double) {
-  index_[key] = keys_.size();
+  if (!index_.set(key, keys_.size())) outside_window("uniform", key);
   keys_.push_back(key);
 }
 
 void UniformSampler::erase(Key key) {
-  const auto it = index_.find(key);
-  if (it == index_.end()) return;
-  const std::size_t i = it->second;
+  const std::size_t i = index_.find(key);
+  if (i == KeyIndex::npos) return;
   keys_[i] = keys_.back();
-  index_[keys_[i]] = i;
+  index_.set(keys_[i], i);
   keys_.pop_back();
-  index_.erase(it);
+  index_.erase(key);
 }
 
 Sample UniformSampler::sample(std::mt19937_64& rng) {
@@ -26,7 +32,7 @@ Sample UniformSampler::sample(std::mt19937_64& rng) {
   return {keys_[pick(rng)], 1.0 / static_cast<double>(keys_.size())};
 }
 
-PrioritizedSampler::PrioritizedSampler(double alpha) : alpha_(alpha) {
+PrioritizedSampler::PrioritizedSampler(double alpha, std::size_t window) : alpha_(alpha), slot_of_(window) {
   if (!(alpha >= 0.0 && alpha <= 1.0)) throw std::invalid_argument("prioritized sampler: alpha must be in [0, 1]");
 }
 
@@ -54,28 +60,31 @@ void PrioritizedSampler::insert(Key key, double priority) {
   if (free_.empty()) grow();
   const std::size_t slot = free_.back();
   free_.pop_back();
+  if (!slot_of_.set(key, slot)) {
+    free_.push_back(slot);
+    outside_window("prioritized", key);
+  }
   key_at_[slot] = key;
   used_[slot] = 1;
-  slot_of_[key] = slot;
   max_priority_ = std::max(max_priority_, priority);
   set(slot, std::pow(priority, alpha_));
 }
 
 void PrioritizedSampler::erase(Key key) {
-  const auto it = slot_of_.find(key);
-  if (it == slot_of_.end()) return;
-  set(it->second, 0.0);
-  used_[it->second] = 0;
-  free_.push_back(it->second);
-  slot_of_.erase(it);
+  const std::size_t slot = slot_of_.find(key);
+  if (slot == KeyIndex::npos) return;
+  set(slot, 0.0);
+  used_[slot] = 0;
+  free_.push_back(slot);
+  slot_of_.erase(key);
 }
 
 void PrioritizedSampler::update(Key key, double priority) {
   if (!valid_priority(priority)) throw std::invalid_argument("priority must be in [0, 3.4e38]");
-  const auto it = slot_of_.find(key);
-  if (it == slot_of_.end()) return;  // evicted meanwhile: nothing to do
+  const std::size_t slot = slot_of_.find(key);
+  if (slot == KeyIndex::npos) return;  // evicted meanwhile: nothing to do
   max_priority_ = std::max(max_priority_, priority);
-  set(it->second, std::pow(priority, alpha_));
+  set(slot, std::pow(priority, alpha_));
 }
 
 Sample PrioritizedSampler::sample(std::mt19937_64& rng) {
@@ -117,10 +126,12 @@ void UniformSampler::save_state(core::io::Writer& out) const { out.u64s(keys_); 
 
 void UniformSampler::load_state(core::io::Reader& in) {
   std::vector<Key> keys = in.u64s("uniform sampler keys", std::size_t(1) << 40);
-  std::unordered_map<Key, std::size_t> index;
+  KeyIndex index(index_.window());
   index.reserve(keys.size());
   for (std::size_t i = 0; i < keys.size(); ++i) {
-    if (!index.emplace(keys[i], i).second) in.fail("uniform sampler keys", "key " + std::to_string(keys[i]) + " twice");
+    if (index.contains(keys[i]) || !index.set(keys[i], i)) {
+      in.fail("uniform sampler keys", "key " + std::to_string(keys[i]) + " twice, or keys further apart than the table's capacity");
+    }
   }
   keys_ = std::move(keys);
   index_ = std::move(index);
@@ -156,7 +167,7 @@ void PrioritizedSampler::load_state(core::io::Reader& in) {
     if (f >= n || !used[f]) in.fail("sum tree free slots", "slot " + std::to_string(f) + " out of range or twice");
     used[f] = 0;
   }
-  std::unordered_map<Key, std::size_t> slot_of;
+  KeyIndex slot_of(slot_of_.window());
   slot_of.reserve(n - free.size());
   for (std::size_t slot = 0; slot < n; ++slot) {
     const double leaf = tree[n + slot];
@@ -164,8 +175,8 @@ void PrioritizedSampler::load_state(core::io::Reader& in) {
     if (!valid_priority(leaf) || (!used[slot] && leaf != 0.0)) {
       in.fail("sum tree leaves", "slot " + std::to_string(slot) + ": a weight outside [0, 3.4e38] or orphaned");
     }
-    if (used[slot] && !slot_of.emplace(key_at[slot], slot).second) {
-      in.fail("sum tree slot keys", "key " + std::to_string(key_at[slot]) + " in two slots");
+    if (used[slot] && (slot_of.contains(key_at[slot]) || !slot_of.set(key_at[slot], slot))) {
+      in.fail("sum tree slot keys", "key " + std::to_string(key_at[slot]) + " in two slots, or keys further apart than the table's capacity");
     }
   }
   for (std::size_t i = n; i-- > 1;) tree[i] = tree[2 * i] + tree[2 * i + 1];
@@ -196,9 +207,9 @@ void FifoSampler::erase(Key key) { queue_.erase(key); }
 
 Sample FifoSampler::sample(std::mt19937_64&) { return {queue_.oldest(), 1.0}; }
 
-std::unique_ptr<Sampler> make_sampler(const std::string& name, double alpha) {
-  if (name == "uniform") return std::make_unique<UniformSampler>();
-  if (name == "prioritized") return std::make_unique<PrioritizedSampler>(alpha);
+std::unique_ptr<Sampler> make_sampler(const std::string& name, double alpha, std::size_t window) {
+  if (name == "uniform") return std::make_unique<UniformSampler>(window);
+  if (name == "prioritized") return std::make_unique<PrioritizedSampler>(alpha, window);
   if (name == "fifo") return std::make_unique<FifoSampler>();
   throw std::invalid_argument("unknown sampler '" + name + "' (valid: uniform, prioritized, fifo)");
 }

@@ -21,6 +21,7 @@
 #include "core/io/reader.hpp"
 #include "core/io/writer.hpp"
 #include "core/transition.hpp"
+#include "replay/key_index.hpp"
 #include "replay/key_queue.hpp"
 
 namespace ddsrl::replay {
@@ -62,20 +63,23 @@ class Sampler {
 // Every item equally likely. O(1) insert, erase (swap with the last) and sample.
 class UniformSampler final : public Sampler {
  public:
+  // window > 0: the keys held at any time lie within `window` consecutive keys (KeyIndex),
+  // which finds them without hashing. The same samples either way.
+  explicit UniformSampler(std::size_t window = 0) : index_(window) {}
   void insert(Key key, double priority) override;
   void erase(Key key) override;
   void update(Key, double) override {}
   Sample sample(std::mt19937_64& rng) override;
   std::size_t size() const override { return keys_.size(); }
-  bool contains(Key key) const override { return index_.count(key) > 0; }
+  bool contains(Key key) const override { return index_.contains(key); }
   std::string name() const override { return "uniform"; }
-  // u64s keys, in their (swap-erase) order.
+  // u64s keys, in their (swap-erase) order (whatever the window: the same bytes).
   void save_state(core::io::Writer& out) const override;
   void load_state(core::io::Reader& in) override;
 
  private:
   std::vector<Key> keys_;
-  std::unordered_map<Key, std::size_t> index_;
+  KeyIndex index_;  // key -> its place in keys_
 };
 
 // P(i) = p_i^alpha / sum_j p_j^alpha (Schaul et al., 2016), with a sum tree over slots:
@@ -83,13 +87,14 @@ class UniformSampler final : public Sampler {
 class PrioritizedSampler final : public Sampler {
  public:
   // alpha = 0 is uniform, 1 fully proportional. Throws std::invalid_argument outside [0, 1].
-  explicit PrioritizedSampler(double alpha);
+  // window: as for UniformSampler.
+  explicit PrioritizedSampler(double alpha, std::size_t window = 0);
   void insert(Key key, double priority) override;
   void erase(Key key) override;
   void update(Key key, double priority) override;
   Sample sample(std::mt19937_64& rng) override;
   std::size_t size() const override { return slot_of_.size(); }
-  bool contains(Key key) const override { return slot_of_.count(key) > 0; }
+  bool contains(Key key) const override { return slot_of_.contains(key); }
   std::string name() const override { return "prioritized"; }
   // f64 max priority, u64 capacity, doubles leaves, u64s key of each slot, u64s free slots (in
   // the order they will be reused). The inner sums are rebuilt: each is always exactly the sum
@@ -111,7 +116,7 @@ class PrioritizedSampler final : public Sampler {
   std::vector<Key> key_at_;       // slot -> key
   std::vector<char> used_;        // slot -> holds a key (the zero-total fallback walks slots)
   std::vector<std::size_t> free_;
-  std::unordered_map<Key, std::size_t> slot_of_;
+  KeyIndex slot_of_;
 };
 
 // The oldest item first, for on-policy queues: each sample returns the oldest remaining item
@@ -134,6 +139,7 @@ class FifoSampler final : public Sampler {
 };
 
 // "uniform", "prioritized" (with alpha) or "fifo"; throws std::invalid_argument otherwise.
-std::unique_ptr<Sampler> make_sampler(const std::string& name, double alpha = 0.6);
+// window > 0 promises what UniformSampler's does (the FIFO sampler ignores it).
+std::unique_ptr<Sampler> make_sampler(const std::string& name, double alpha = 0.6, std::size_t window = 0);
 
 }  // namespace ddsrl::replay

@@ -22,15 +22,35 @@ const TableOptions& checked(const TableOptions& o) {
 }
 }  // namespace
 
-Table::Table(TableOptions options) : Table(std::move(options), 1 << 20) {}
+Table::Table(TableOptions options) : Table(std::move(options), 1 << 20, true) {}
 
-Table::Table(TableOptions options, std::size_t reserve)
+Table::Table(TableOptions options, std::size_t reserve, bool ring)
     : options_(checked(options)),
-      sampler_(make_sampler(options_.sampler, options_.priority_exponent)),
+      ring_mode_(ring && options_.max_times_sampled == 0),
+      sampler_(make_sampler(options_.sampler, options_.priority_exponent, ring_mode_ ? options_.capacity : 0)),
       limiter_(options_.rate_limiter),
       rng_(options_.seed) {
-  // Sized up front: a growing hash table would rehash (and fault pages in) on the insert path.
-  items_.reserve(std::min<std::size_t>(options_.capacity, reserve));
+  // Sized up front: a growing array would move (and a hash table rehash, and fault pages in)
+  // on the insert path.
+  if (ring_mode_) {
+    ring_.reserve(std::min<std::size_t>(options_.capacity, reserve));
+  } else {
+    items_.reserve(std::min<std::size_t>(options_.capacity, reserve));
+  }
+}
+
+std::unique_ptr<Table> Table::hashed_for_testing(TableOptions options) {
+  return std::unique_ptr<Table>(new Table(std::move(options), 1 << 20, false));
+}
+
+Table::Stored* Table::find_locked(Key key) {
+  if (!ring_mode_) {
+    const auto it = items_.find(key);
+    return it == items_.end() ? nullptr : &it->second;
+  }
+  const Key oldest = next_key_ - ring_.size();
+  if (key < oldest || key >= next_key_) return nullptr;
+  return &ring_[(ring_head_ + static_cast<std::size_t>(key - oldest)) % ring_.size()];
 }
 
 bool Table::insert_locked(Transition& item, double priority, Key* key) {
@@ -38,7 +58,19 @@ bool Table::insert_locked(Transition& item, double priority, Key* key) {
   if (priority < 0) priority = max_priority_;
   if (!valid_priority(priority)) throw std::invalid_argument("table " + options_.name + ": priority must be in [0, 3.4e38]");
   const Key k = next_key_++;
-  if (items_.size() >= options_.capacity) {
+  if (ring_mode_) {
+    if (ring_.size() < options_.capacity) {
+      ring_.push_back(Stored{std::move(item), priority, 0});
+    } else {
+      // The oldest key is k - capacity, at the head; its slot and arrays are reused as below.
+      sampler_->erase(k - options_.capacity);
+      Stored& slot = ring_[ring_head_];
+      std::swap(slot.item, item);
+      slot.priority = priority;
+      slot.times_sampled = 0;
+      if (++ring_head_ == ring_.size()) ring_head_ = 0;
+    }
+  } else if (items_.size() >= options_.capacity) {
     // The evicted item's node and arrays are reused: the new item goes into the node, the
     // evicted one's arrays back to the caller (no allocation on the insert path of a full table).
     const Key victim = remover_.victim();
@@ -54,13 +86,14 @@ bool Table::insert_locked(Transition& item, double priority, Key* key) {
   }
   max_priority_ = std::max(max_priority_, priority);
   sampler_->insert(k, priority);
-  remover_.insert(k);
+  if (!ring_mode_) remover_.insert(k);
   samples_left_ += options_.max_times_sampled;
   limiter_.inserted();
   if (key != nullptr) *key = k;
   return true;
 }
 
+// Hash layout only: in the ring nothing is erased but by eviction (insert_locked).
 void Table::forget_locked(Key key) {
   if (options_.max_times_sampled > 0) {
     const auto it = items_.find(key);
@@ -77,15 +110,14 @@ void Table::erase_locked(Key key) {
 
 bool Table::can_sample_locked(std::size_t count) const {
   if (options_.max_times_sampled > 0 && samples_left_ < static_cast<std::int64_t>(count)) return false;
-  return limiter_.can_sample(static_cast<std::int64_t>(items_.size()), static_cast<std::int64_t>(count));
+  return limiter_.can_sample(static_cast<std::int64_t>(size_locked()), static_cast<std::int64_t>(count));
 }
 
 void Table::sample_locked(std::size_t count, std::vector<SampledItem>& out) {
-  for (std::size_t n = 0; n < count && !items_.empty(); ++n) {
+  for (std::size_t n = 0; n < count && size_locked() > 0; ++n) {
     const Sample s = sampler_->sample(rng_);
-    auto it = items_.find(s.key);
-    Stored& stored = it->second;
-    out.push_back({s.key, s.probability, static_cast<std::int64_t>(items_.size()), stored.item});
+    Stored& stored = *find_locked(s.key);
+    out.push_back({s.key, s.probability, static_cast<std::int64_t>(size_locked()), stored.item});
     limiter_.sampled();
     if (options_.max_times_sampled > 0) {
       --samples_left_;
@@ -143,9 +175,9 @@ void Table::update_priorities(const std::vector<Key>& keys, const std::vector<do
   std::lock_guard lock(mutex_);
   for (std::size_t i = 0; i < keys.size(); ++i) {
     const double p = priorities[i];
-    auto it = items_.find(keys[i]);
-    if (it == items_.end()) continue;
-    it->second.priority = p;
+    Stored* stored = find_locked(keys[i]);
+    if (stored == nullptr) continue;
+    stored->priority = p;
     max_priority_ = std::max(max_priority_, p);
     sampler_->update(keys[i], p);
   }
@@ -153,7 +185,7 @@ void Table::update_priorities(const std::vector<Key>& keys, const std::vector<do
 
 std::size_t Table::size() const {
   std::lock_guard lock(mutex_);
-  return items_.size();
+  return size_locked();
 }
 std::int64_t Table::inserts() const {
   std::lock_guard lock(mutex_);

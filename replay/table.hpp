@@ -91,6 +91,10 @@ class Table {
   // `ddsrl control checkpoint`.
   void save(std::ostream& out) const;
 
+  // For tests: a table that keeps its items in the general layout (a hash map and a FIFO
+  // remover) whatever its options, to hold the ring against (see items_ below).
+  static std::unique_ptr<Table> hashed_for_testing(TableOptions options);
+
  private:
   struct Stored {
     Transition item;
@@ -104,17 +108,31 @@ class Table {
   // What erase_locked() does but for the item itself (the sampler, the remover, the samples
   // left): the caller takes the item's node out of items_.
   void forget_locked(Key key);
+  // The item under `key`, or nullptr when it is not (or no longer) held.
+  Stored* find_locked(Key key);
+  std::size_t size_locked() const { return ring_mode_ ? ring_.size() : items_.size(); }
 
   TableOptions options_;
   mutable std::mutex mutex_;
   std::condition_variable changed_;
+  // Sized for min(capacity, reserve) items up front; `ring`: the ring layout (ring_mode_).
+  Table(TableOptions options, std::size_t reserve, bool ring);
+  // Without max_times_sampled only FIFO eviction removes items, so the live keys are always
+  // the consecutive [next_key_ - size, next_key_): the items are a ring in key order (ring_,
+  // the oldest at ring_head_ once full) found by their distance from the oldest key, eviction
+  // needs no remover, and the sampler indexes keys in a flat window of the capacity
+  // (replay/key_index.hpp). Measured on the replay's intake (README, "What each profile
+  // moves"): the three hash maps per insert and eviction were most of its main thread. With
+  // max_times_sampled, an item sampled its last time leaves a gap anywhere: items_ (a hash map)
+  // and remover_. Both layouts give the same results and snapshot bytes.
+  bool ring_mode_;
   std::unique_ptr<Sampler> sampler_;
-  FifoRemover remover_;
+  FifoRemover remover_;  // !ring_mode_
   RateLimiter limiter_;
-  // Sized for min(capacity, reserve) items up front.
-  Table(TableOptions options, std::size_t reserve);
 
-  std::unordered_map<Key, Stored> items_;  // snapshots write them in key (= insertion) order
+  std::vector<Stored> ring_;  // ring_mode_: at most capacity, in key order from ring_head_
+  std::size_t ring_head_ = 0;
+  std::unordered_map<Key, Stored> items_;  // !ring_mode_; snapshots write them in key order
   Key next_key_ = 1;
   std::int64_t samples_left_ = 0;  // with max_times_sampled: samples the live items can still give
   double max_priority_ = 1.0;

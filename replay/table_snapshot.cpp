@@ -10,6 +10,7 @@
 //             obs, action, reward, next_obs, discount (item after item, columns of a batch)
 //   sampler   its save_state()
 // The FIFO remover is not written: keys rise with every insert, so its order is key order.
+// Both item layouts (the ring and the hash map, table.hpp) write the same bytes.
 #include <algorithm>
 #include <cmath>
 #include <ostream>
@@ -51,12 +52,20 @@ void Table::save(core::io::Writer& out) const {
   core::io::write_rng(out, rng_);
 
   std::vector<Key> keys;
-  keys.reserve(items_.size());
-  for (const auto& entry : items_) keys.push_back(entry.first);
-  std::sort(keys.begin(), keys.end());
   std::vector<const Stored*> stored;
-  stored.reserve(keys.size());
-  for (Key k : keys) stored.push_back(&items_.at(k));
+  keys.reserve(size_locked());
+  stored.reserve(size_locked());
+  if (ring_mode_) {  // already in key order, from the oldest
+    const Key oldest = next_key_ - ring_.size();
+    for (std::size_t i = 0; i < ring_.size(); ++i) {
+      keys.push_back(oldest + i);
+      stored.push_back(&ring_[(ring_head_ + i) % ring_.size()]);
+    }
+  } else {
+    for (const auto& entry : items_) keys.push_back(entry.first);
+    std::sort(keys.begin(), keys.end());
+    for (Key k : keys) stored.push_back(&items_.at(k));
+  }
   out.u64s(keys);
   out.u64(keys.size());
   for (const Stored* s : stored) out.values(one(s->priority));
@@ -136,9 +145,15 @@ std::unique_ptr<Table> Table::load(core::io::Reader& in) {
     }
   }
   if (static_cast<std::uint64_t>(inserts) < n) in.fail("table inserts", "fewer inserts than items");
+  // The ring layout (table.hpp) for what every table saved without max_times_sampled is: keys
+  // consecutive up to the next key, and either never evicted (keys from 1) or full. (Either
+  // bounds the sampler's flat key index by the items in the file, whatever the keys.) Anything
+  // else that passes the checks here, which loaded before, loads into the hash layout as before.
+  const bool consecutive = n == 0 ? next_key == 1 : keys.front() + (n - 1) == keys.back() && keys.back() + 1 == next_key;
+  const bool ring = consecutive && (next_key == n + 1 || n == o.capacity);
   std::unique_ptr<Table> table;
   try {
-    table.reset(new Table(o, n));
+    table.reset(new Table(o, n, ring));
   } catch (const std::invalid_argument& e) {
     in.fail("table options", e.what());
   }
@@ -216,8 +231,12 @@ std::unique_ptr<Table> Table::load(core::io::Reader& in) {
     if (!table->sampler_->contains(keys[i])) in.fail("table sampler", "item " + std::to_string(keys[i]) + " is not in it");
     stored[i].priority = priorities[i];
     stored[i].times_sampled = times[i];
-    table->remover_.insert(keys[i]);
-    table->items_.emplace(keys[i], std::move(stored[i]));
+    if (table->ring_mode_) {
+      table->ring_.push_back(std::move(stored[i]));
+    } else {
+      table->remover_.insert(keys[i]);
+      table->items_.emplace(keys[i], std::move(stored[i]));
+    }
   }
   table->next_key_ = next_key;
   table->samples_left_ = samples_left;

@@ -10,8 +10,10 @@
 #include <random>
 
 #include "core/experience.hpp"
+#include "core/io/rng_state.hpp"
 #include "core/io/snapshot_file.hpp"
 #include "replay/experience_ingest.hpp"
+#include "replay/key_index.hpp"
 #include "replay/table.hpp"
 
 using namespace ddsrl;
@@ -221,6 +223,136 @@ TEST(TableSnapshot, HostileSnapshotsAreRefused) {
   for (int i = 0; i < 8; ++i) w.u64(0);
   core::io::Reader r(w.bytes(), "t", "table");
   EXPECT_THROW(Table::load(r), core::io::FormatError);
+}
+
+// The ring layout (a table without max_times_sampled) against the hash layout it replaced,
+// op by op over random sequences on every sampler: the same keys, samples, probabilities,
+// evicted items handed back, sizes and counters, and the same snapshot bytes, also across a
+// snapshot taken from one layout and loaded into the other.
+TEST(TableRing, BehavesExactlyAsTheHashLayout) {
+  int evicting = 0;
+  for (std::uint64_t seed = 1; seed <= 300; ++seed) {
+    std::mt19937_64 rng(seed);
+    TableOptions o = random_options(rng);
+    o.max_times_sampled = 0;
+    if (rng() % 4 == 0) o.capacity = 1 + rng() % 3;  // tiny rings wrap often
+    o.rate_limiter.min_size_to_sample = std::min<std::int64_t>(o.rate_limiter.min_size_to_sample, static_cast<std::int64_t>(o.capacity));
+    const bool ragged = seed % 5 == 0, zeros = seed % 11 == 0;
+    const std::vector<Operation> ops = random_operations(rng, 400, ragged, zeros);
+    Table ring(o);
+    std::unique_ptr<Table> hashed = Table::hashed_for_testing(o);
+    const std::size_t at = rng() % ops.size();
+    std::unique_ptr<Table> reloaded;  // from the hash layout's snapshot at `at`: a ring
+    for (std::size_t i = 0; i < ops.size(); ++i) {
+      if (i == at) {
+        ASSERT_EQ(bytes_of(ring), bytes_of(*hashed)) << "seed " << seed << " at " << i;
+        reloaded = restored(bytes_of(*hashed));
+      }
+      const Operation& op = ops[i];
+      if (op.kind == 0) {  // try_move_in: what comes back must be the same too
+        Transition a = op.item, b = op.item;
+        Key ka = 0, kb = 0;
+        ASSERT_EQ(ring.try_move_in(a, op.priority, &ka), hashed->try_move_in(b, op.priority, &kb)) << "seed " << seed;
+        ASSERT_EQ(ka, kb) << "seed " << seed << ", operation " << i;
+        ASSERT_EQ(a, b) << "seed " << seed << ", operation " << i << ": the evicted item handed back";
+        if (reloaded) {
+          Transition c = op.item;
+          reloaded->try_move_in(c, op.priority);
+          ASSERT_EQ(c, b) << "seed " << seed << ", operation " << i;
+        }
+        continue;
+      }
+      const std::string expected = apply(*hashed, op);
+      ASSERT_EQ(apply(ring, op), expected) << "seed " << seed << " (" << o.sampler << "), operation " << i;
+      if (reloaded) {
+        ASSERT_EQ(apply(*reloaded, op), expected) << "seed " << seed << ", operation " << i << " (reloaded)";
+      }
+    }
+    ASSERT_EQ(bytes_of(ring), bytes_of(*hashed)) << "seed " << seed << ": the same state at the end";
+    ASSERT_EQ(bytes_of(*reloaded), bytes_of(*hashed)) << "seed " << seed;
+    if (hashed->inserts() > static_cast<std::int64_t>(o.capacity)) ++evicting;
+  }
+  EXPECT_GT(evicting, 200) << "most sequences evicted";
+}
+
+// What the ring layout cannot hold (keys with gaps without max_times_sampled: no writer made
+// them, but such a file loaded before) still loads, into the hash layout, and behaves and
+// saves as before.
+TEST(TableRing, ASnapshotWithGapsInItsKeysLoadsIntoTheHashLayout) {
+  TableOptions o;
+  o.capacity = 4;
+  o.rate_limiter = {1, 0.0, 1.0};
+  o.seed = 3;
+  core::io::Writer w;
+  w.string(o.name);
+  w.u64(o.capacity);
+  w.string(o.sampler);
+  w.f64(o.priority_exponent);
+  w.i32(o.max_times_sampled);
+  w.i64(o.rate_limiter.min_size_to_sample);
+  w.f64(o.rate_limiter.samples_per_insert);
+  w.f64(o.rate_limiter.error_buffer);
+  w.u64(o.seed);
+  w.i64(9);  // inserts
+  w.i64(0);  // samples
+  w.u64(10);  // next key
+  w.i64(0);  // samples left
+  w.f64(1.0);
+  std::mt19937_64 rng(o.seed);
+  core::io::write_rng(w, rng);
+  const std::vector<Key> keys = {2, 5, 9};
+  w.u64s(keys);
+  w.doubles(std::vector<double>{1.0, 1.0, 1.0});
+  w.i32s(std::vector<std::int32_t>{0, 0, 0});
+  w.boolean(true);
+  w.u64(1);
+  w.u64(1);
+  w.u64(1);
+  w.floats(std::vector<float>{2, 5, 9});  // obs
+  w.floats(std::vector<float>{0, 0, 0});  // action
+  w.floats(std::vector<float>{0, 0, 0});  // reward
+  w.floats(std::vector<float>{3, 6, 10});  // next obs
+  w.floats(std::vector<float>{1, 1, 1});  // discount
+  w.u64s(std::vector<Key>{9, 2, 5});  // the uniform sampler's order
+  const std::vector<std::uint8_t> saved(w.bytes().begin(), w.bytes().end());
+  auto t = restored(saved);
+  EXPECT_EQ(bytes_of(*t), saved);
+  EXPECT_EQ(t->size(), 3u);
+  std::vector<SampledItem> out;
+  ASSERT_TRUE(t->try_sample(60, out));
+  for (const SampledItem& s : out) {
+    EXPECT_TRUE(s.key == 2 || s.key == 5 || s.key == 9) << s.key;
+    EXPECT_EQ(s.item.obs[0], static_cast<float>(s.key));
+  }
+  // The next insert fills the table, the one after evicts the oldest (2).
+  Transition a{{10}, {0}, 0, {11}, 1}, b{{11}, {0}, 0, {12}, 1};
+  Key ka = 0, kb = 0;
+  ASSERT_TRUE(t->try_move_in(a, 1.0, &ka));
+  ASSERT_TRUE(t->try_move_in(b, 1.0, &kb));
+  EXPECT_EQ(ka, 10u);
+  EXPECT_EQ(kb, 11u);
+  EXPECT_EQ(b.obs, std::vector<float>{2}) << "key 2, the oldest, handed back";
+  EXPECT_EQ(t->size(), 4u);
+}
+
+TEST(KeyIndex, AWindowFindsKeysWithoutHashingAndRefusesKeysBeyondIt) {
+  KeyIndex flat(4), hashed;
+  for (Key k = 7; k < 11; ++k) {
+    ASSERT_TRUE(flat.set(k, k * 10));
+    ASSERT_TRUE(hashed.set(k, k * 10));
+  }
+  EXPECT_EQ(flat.size(), 4u);
+  EXPECT_FALSE(flat.set(11, 1)) << "11 shares 7's slot while 7 is held";
+  EXPECT_EQ(flat.find(7), 70u);
+  flat.erase(7);
+  hashed.erase(7);
+  EXPECT_TRUE(flat.set(11, 110));
+  hashed.set(11, 110);
+  for (Key k = 0; k < 20; ++k) EXPECT_EQ(flat.find(k), hashed.find(k)) << k;
+  flat.erase(3);  // 3 is not held (7 was in its slot, now 11): nothing changes
+  EXPECT_EQ(flat.find(11), 110u);
+  EXPECT_EQ(flat.size(), 4u);
+  EXPECT_EQ(flat.find(3), KeyIndex::npos);
 }
 
 namespace {
