@@ -73,12 +73,20 @@ void ExperienceIngest::add(const core::ChunkView& c, std::vector<Transition>& ou
     it->second = {h.incarnation, h.chunk_number};
   }
   const std::size_t obs = c.obs_dim, act = c.action_dim;
+  // Consecutive steps of one env (a chunk of a single-env actor is all one stream) look their
+  // stream up once: a map's elements stay where they are while others are added.
+  NStepBuilder* stream = nullptr;
+  std::uint32_t stream_env = 0;
   for (std::size_t s = 0; s < c.reward.size(); ++s) {
-    const auto key = std::make_pair(h.actor, c.env_index[s]);
-    auto stream = streams_.find(key);
-    if (stream == streams_.end()) stream = streams_.emplace(key, NStepBuilder(n_, gamma_)).first;
-    stream->second.push(c.obs.subspan(s * obs, obs), c.action.subspan(s * act, act), c.reward[s],
-                        c.next_obs.subspan(s * obs, obs), c.terminated[s] != 0, c.truncated[s] != 0, out, spare);
+    if (stream == nullptr || c.env_index[s] != stream_env) {
+      stream_env = c.env_index[s];
+      const auto key = std::make_pair(h.actor, stream_env);
+      auto it = streams_.find(key);
+      if (it == streams_.end()) it = streams_.emplace(key, NStepBuilder(n_, gamma_)).first;
+      stream = &it->second;
+    }
+    stream->push(c.obs.subspan(s * obs, obs), c.action.subspan(s * act, act), c.reward[s],
+                 c.next_obs.subspan(s * obs, obs), c.terminated[s] != 0, c.truncated[s] != 0, out, spare);
   }
 }
 
