@@ -121,8 +121,9 @@ class Table {
   // the consecutive [next_key_ - size, next_key_): the items are a ring in key order (ring_,
   // the oldest at ring_head_ once full) found by their distance from the oldest key, eviction
   // needs no remover, and the sampler indexes keys in a flat window of the capacity
-  // (replay/key_index.hpp). Measured on the replay's intake (README, "What each profile
-  // moves"): the three hash maps per insert and eviction were most of its main thread. With
+  // (replay/key_index.hpp). The three hash maps per insert and eviction (and their rehashing
+  // while the table filled) were the largest part of the replay's own work per chunk (README,
+  // "What each profile moves": about 10% more chunks/s without them). With
   // max_times_sampled, an item sampled its last time leaves a gap anywhere: items_ (a hash map)
   // and remover_. Both layouts give the same results and snapshot bytes.
   bool ring_mode_;
