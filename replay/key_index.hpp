@@ -76,6 +76,12 @@ class KeyIndex {
     --count_;
   }
 
+  // For restoring a saved state of `held` keys: false when `key`'s slot lies beyond any that
+  // `held` keys keeping the promise can occupy (a table's keys are 1..held while it was never
+  // full, else held == window), so that a file's keys cannot make the flat array larger than
+  // its own size. Always true without a window.
+  bool fits(Key key, std::size_t held) const { return window_ == 0 || key % window_ <= held; }
+
   void reserve(std::size_t n) {
     if (window_ == 0) map_.reserve(n);
   }

@@ -129,7 +129,7 @@ void UniformSampler::load_state(core::io::Reader& in) {
   KeyIndex index(index_.window());
   index.reserve(keys.size());
   for (std::size_t i = 0; i < keys.size(); ++i) {
-    if (index.contains(keys[i]) || !index.set(keys[i], i)) {
+    if (!index.fits(keys[i], keys.size()) || index.contains(keys[i]) || !index.set(keys[i], i)) {
       in.fail("uniform sampler keys", "key " + std::to_string(keys[i]) + " twice, or keys further apart than the table's capacity");
     }
   }
@@ -175,7 +175,8 @@ void PrioritizedSampler::load_state(core::io::Reader& in) {
     if (!valid_priority(leaf) || (!used[slot] && leaf != 0.0)) {
       in.fail("sum tree leaves", "slot " + std::to_string(slot) + ": a weight outside [0, 3.4e38] or orphaned");
     }
-    if (used[slot] && (slot_of.contains(key_at[slot]) || !slot_of.set(key_at[slot], slot))) {
+    if (used[slot] && (!slot_of.fits(key_at[slot], n - free.size()) || slot_of.contains(key_at[slot]) ||
+                       !slot_of.set(key_at[slot], slot))) {
       in.fail("sum tree slot keys", "key " + std::to_string(key_at[slot]) + " in two slots, or keys further apart than the table's capacity");
     }
   }

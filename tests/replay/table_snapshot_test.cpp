@@ -353,6 +353,29 @@ TEST(KeyIndex, AWindowFindsKeysWithoutHashingAndRefusesKeysBeyondIt) {
   EXPECT_EQ(flat.find(11), 110u);
   EXPECT_EQ(flat.size(), 4u);
   EXPECT_EQ(flat.find(3), KeyIndex::npos);
+  EXPECT_TRUE(KeyIndex(std::size_t(1) << 40).fits(3, 3));
+  EXPECT_FALSE(KeyIndex(std::size_t(1) << 40).fits(std::size_t(1) << 39, 3));
+}
+
+// A ring table's snapshot whose sampler names a key far beyond its few items (a huge capacity
+// in the file) is refused as malformed; the flat key index is never sized by the key.
+TEST(TableRing, ASamplerKeyFarBeyondTheItemsIsRefused) {
+  for (const char* sampler : {"uniform", "prioritized"}) {
+    TableOptions o;
+    o.sampler = sampler;
+    o.capacity = std::size_t(1) << 40;
+    o.rate_limiter = {1, 0.0, 1.0};
+    auto t = Table::hashed_for_testing(o);  // saves what a ring would; reserves little
+    for (int i = 0; i < 3; ++i) t->try_insert(Transition{{1}, {0}, 0, {2}, 1}, 1.0);
+    std::vector<std::uint8_t> bytes = bytes_of(*t);
+    // The uniform sampler's keys and the prioritized sampler's free slots end the snapshot;
+    // for the prioritized one put the far key into the slot keys (before 13 free slots).
+    const std::size_t at = std::string(sampler) == "uniform" ? bytes.size() - 8 : bytes.size() - 8 * (13 + 1) - 8 * 14;
+    const std::uint64_t far = std::uint64_t(1) << 39;
+    std::memcpy(&bytes[at], &far, 8);
+    core::io::Reader r(bytes, "t", "table");
+    EXPECT_THROW(Table::load(r), core::io::FormatError) << sampler;
+  }
 }
 
 namespace {
