@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <Eigen/Core>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -81,8 +82,13 @@ int fuzz_snapshot_file(const std::uint8_t* data, std::size_t size) {
 }
 
 int fuzz_config(const std::uint8_t* data, std::size_t size) {
-  // read_config takes a file, as every command does.
-  static const std::string path = "/tmp/ddsrl-fuzz-config-" + std::to_string(getpid()) + ".yaml";
+  // read_config takes a file, as every command does; removed when the process exits.
+  struct TempFile {
+    std::string path = "/tmp/ddsrl-fuzz-config-" + std::to_string(getpid()) + ".yaml";
+    ~TempFile() { std::remove(path.c_str()); }
+  };
+  static const TempFile file;
+  const std::string& path = file.path;
   std::ofstream(path, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data), static_cast<long>(size));
   try {
     const experiment::RunConfig c = experiment::read_config(path, {});

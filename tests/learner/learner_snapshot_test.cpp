@@ -5,7 +5,9 @@
 // mid-write (the test hook) leaves the previous one to load.
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
@@ -271,4 +273,12 @@ TEST(LearnerSnapshotDeathTest, CrashMidWriteRestoresThePrevious) {
   EXPECT_EQ(r->progress.version, 41u);
   EXPECT_EQ(weights(*r->model), weights(*t.model));
   fs::remove_all(dir);
+  // The death test's child ran this test from its start in a process of its own (the
+  // "threadsafe" style) and made its own folder, named by its pid, before it aborted.
+  for (const auto& e : fs::directory_iterator(fs::temp_directory_path())) {
+    const std::string name = e.path().filename().string(), prefix = "ddsrl-learner-snapshot-crash-";
+    if (name.rfind(prefix, 0) != 0) continue;
+    const pid_t pid = static_cast<pid_t>(std::atol(name.c_str() + prefix.size()));
+    if (pid > 0 && ::kill(pid, 0) != 0 && errno == ESRCH) fs::remove_all(e.path());
+  }
 }
