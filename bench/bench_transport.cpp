@@ -374,7 +374,9 @@ class Bench {
     r.mode = mode;
     std::vector<std::string> argv{exe_, "replay", a_.config, "--qos", a_.qos, "--run", partition, "--domain",
                                   std::to_string(domain_), "--index", "0", "--incarnation", "1", "--log-level", "warn",
-                                  "--set", "fleet.chunk_steps=" + std::to_string(c_.fleet.chunk_steps)};
+                                  "--set", "fleet.chunk_steps=" + std::to_string(c_.fleet.chunk_steps),
+                                  // One replay process, on the unsharded topics the writers use.
+                                  "--set", "fleet.replay_shards=1"};
     if (mode == "intake") argv.insert(argv.end(), {"--set", c_.algorithm_name + ".samples_per_insert=1e-6"});
     if (!a_.security.empty()) argv.insert(argv.end(), {"--security", a_.security});
     std::vector<std::unique_ptr<launcher::ChildProcess>> service;
