@@ -1,6 +1,7 @@
 #include "core/replay_shards.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <numeric>
 #include <string>
 
@@ -68,6 +69,16 @@ std::string merge_shard_batches(const std::vector<ShardPart>& parts, TransitionB
     total += p.portion;
   }
   if (total == 0) return "empty";
+  // The sizes a learner merges are each checked against a shard's capacity; here only that
+  // their sum is a size at all (a peer's reply may claim anything).
+  std::int64_t sizes = 0;
+  for (const ShardPart& p : parts) {
+    if (p.batch == nullptr || p.portion == 0) continue;
+    if (p.batch->table_size <= 0 || p.batch->table_size > std::numeric_limits<std::int64_t>::max() - sizes) {
+      return "bad_table_size";
+    }
+    sizes += p.batch->table_size;
+  }
   out.obs.resize(obs_dim, total);
   out.next_obs.resize(obs_dim, total);
   out.action.resize(action_dim, total);

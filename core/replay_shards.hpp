@@ -49,7 +49,8 @@ struct ShardPart {
 // shards'. Parts with portion 0 are left out. Returns "" on success, or why the parts do not
 // fit together ("empty": no part; "wrong_sizes": a part whose columns, rewards, discounts,
 // keys or probabilities are not its portion, or of another observation or action width than
-// the first), leaving `out` unspecified.
+// the first; "bad_table_size": a size of 0 or less, or sizes whose sum overflows), leaving
+// `out` unspecified.
 std::string merge_shard_batches(const std::vector<ShardPart>& parts, TransitionBatch& out);
 
 }  // namespace ddsrl::core

@@ -106,6 +106,13 @@ TEST(ReplayShards, MergeRefusesPartsThatDoNotFit) {
   EXPECT_EQ(merge_shard_batches({{&a, 0}}, out), "empty");
   EXPECT_EQ(merge_shard_batches({{&a, 2}}, out), "wrong_sizes");  // not the portion asked for
   EXPECT_EQ(merge_shard_batches({{&a, 3}, {&wide, 2}}, out), "wrong_sizes");
+  // Sizes a peer may claim: none above what a shard holds reaches here in the learner, but the
+  // merge itself refuses a sum that overflows (the sample_reply fuzz target found it).
+  TransitionBatch huge = a, also_huge = b;
+  huge.table_size = also_huge.table_size = 6917529027641081866;
+  EXPECT_EQ(merge_shard_batches({{&huge, 3}, {&also_huge, 2}}, out), "bad_table_size");
+  huge.table_size = 0;
+  EXPECT_EQ(merge_shard_batches({{&huge, 3}}, out), "bad_table_size");
   TransitionBatch short_probabilities = b;
   short_probabilities.probabilities.pop_back();
   EXPECT_EQ(merge_shard_batches({{&a, 3}, {&short_probabilities, 2}}, out), "wrong_sizes");

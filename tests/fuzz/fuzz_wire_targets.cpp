@@ -280,6 +280,10 @@ std::vector<std::vector<std::uint8_t>> wire_seeds(const char* target) {
     r.run(kRun);
     r.table_size(10);
     seeds.push_back(serialize<msg::SampleReplyPubSubType>(r, 0));
+    // The defect the target found: two shards' table sizes whose sum overflowed in
+    // merge_shard_batches (first byte 1: the parts fit, so the sizes are summed).
+    r.table_size(6917529027641081866);
+    seeds.push_back(serialize<msg::SampleReplyPubSubType>(r, 1));
     msg::SampleReply q;
     q.run(kRun);
     q.chunks().push_back(seed_message(2));
