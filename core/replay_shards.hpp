@@ -28,6 +28,10 @@ inline std::uint32_t shard_of(std::uint32_t actor, int shards) {
   return actor % static_cast<std::uint32_t>(shards < 1 ? 1 : shards);
 }
 
+// One shard's share of `n` (a buffer's capacity, a warm-up): n / shards rounded up, so that the
+// shards together hold at least n. `shards` must be at least 1.
+inline std::int64_t shard_share(std::int64_t n, int shards) { return (n + shards - 1) / shards; }
+
 // How many of a batch of `batch` transitions to draw from each shard, given the sizes the
 // shards last reported (`sizes[r]`; negative: not known yet). Proportional to the sizes, rounded
 // by largest remainder so that the portions sum to `batch` exactly (ties to the lower shard),

@@ -4,6 +4,7 @@
 
 #include "core/config.hpp"
 #include "core/data_files.hpp"
+#include "core/replay_shards.hpp"
 #include "experiment/expert.hpp"
 
 namespace ddsrl::experiment {
@@ -60,13 +61,10 @@ replay::ReplayServiceOptions replay_options(const RunConfig& c, const FleetArgs&
   o.tables.push_back(table_options(c, c.fleet.inflight + 1));
   // A shard holds its share of the buffer and starts sampling at its share of the warm-up, so
   // R shards hold what one replay would and the learner starts when one replay would.
-  const auto share = [&](auto n) {
-    const auto r = static_cast<decltype(n)>(o.shards);
-    return (n + r - 1) / r;
-  };
-  o.tables.back().capacity = share(o.tables.back().capacity);
-  o.tables.back().rate_limiter.min_size_to_sample = share(o.tables.back().rate_limiter.min_size_to_sample);
-  o.tables.back().seed += a.index;  // each shard samples its own stream
+  replay::TableOptions& t = o.tables.back();
+  t.capacity = static_cast<std::size_t>(core::shard_share(static_cast<std::int64_t>(t.capacity), o.shards));
+  t.rate_limiter.min_size_to_sample = core::shard_share(t.rate_limiter.min_size_to_sample, o.shards);
+  t.seed += a.index;  // each shard samples its own stream
   const core::ReplaySpec r = c.algorithm->replay();
   o.n_step = r.n_step;
   o.gamma = r.gamma;
@@ -85,8 +83,7 @@ learner::LearnerNodeOptions learner_options(const RunConfig& c, const FleetArgs&
   o.inflight = c.fleet.inflight;
   o.replay_shards = c.fleet.replay_shards;
   if (c.algorithm->experience() == core::ExperienceKind::kTransitions) {
-    const auto shards = static_cast<std::int64_t>(c.fleet.replay_shards);
-    o.shard_capacity = (static_cast<std::int64_t>(c.algorithm->replay().buffer_size) + shards - 1) / shards;  // as replay_options
+    o.shard_capacity = core::shard_share(c.algorithm->replay().buffer_size, c.fleet.replay_shards);  // as replay_options
   }
   o.chunks_per_update = c.fleet.actors;
   o.max_policy_lag = c.fleet.max_policy_lag;

@@ -70,7 +70,7 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   if (!rollouts && fc.replay_shards > 1) {
     // Every batch draws from every shard that holds anything, each its part of the batch.
     const core::ReplaySpec r = c.algorithm->replay();
-    const long share = (r.buffer_size + fc.replay_shards - 1) / fc.replay_shards;
+    const long share = core::shard_share(r.buffer_size, fc.replay_shards);
     if (r.batch_size < fc.replay_shards || r.batch_size > share) {
       throw core::ConfigError(c.path + ": " + c.algorithm_name + ".batch_size " + std::to_string(r.batch_size) +
                               " with fleet.replay_shards " + std::to_string(fc.replay_shards) +
