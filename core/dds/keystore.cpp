@@ -20,8 +20,8 @@ namespace fs = std::filesystem;
 namespace {
 
 // What each role publishes and subscribes (topic names of participant.cpp, without "ddsrl/";
-// "x/shard-*", fnmatch patterns as the permissions document allows, are the replay shards'
-// topics of core/dds/participant.hpp).
+// "x/shard-*" and "x/learner-*", fnmatch patterns as the permissions document allows, are the
+// replay shards' and the learners' topics of core/dds/participant.hpp).
 // Status is everyone's heartbeat; Control and Roster are read by every process of a run and
 // written by the launcher (and `ddsrl control`, which uses its identity) alone.
 struct Grant {
@@ -31,12 +31,13 @@ const std::map<std::string, Grant>& grants() {
   static const std::map<std::string, Grant> g = {
       {"launcher", {{"control", "roster", "status"}, {"status", "parameters", "control", "roster"}}},
       {"replay",
-       {{"sample_reply", "progress", "status"},
+       {{"sample_reply", "sample_reply/learner-*", "progress", "status"},
         {"experience", "experience/shard-*", "sample_request", "sample_request/shard-*", "priorities",
          "priorities/shard-*", "control", "roster"}}},
       {"learner",
-       {{"parameters", "sample_request", "sample_request/shard-*", "priorities", "priorities/shard-*", "status"},
-        {"sample_reply", "progress", "control", "roster"}}},
+       {{"parameters", "sample_request", "sample_request/shard-*", "priorities", "priorities/shard-*", "status",
+         "gradient", "learner_state"},
+        {"sample_reply", "sample_reply/learner-*", "progress", "control", "roster", "gradient", "learner_state"}}},
       {"actor", {{"experience", "experience/shard-*", "status"}, {"parameters", "progress", "control", "roster"}}},
       {"monitor", {{}, {"status"}}},
   };

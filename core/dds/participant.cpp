@@ -84,6 +84,16 @@ struct Topic<msg::Roster> {
   static constexpr const char* kName = "ddsrl/roster";
 };
 template <>
+struct Topic<msg::Gradient> {
+  using Support = SafeTypeSupport<msg::GradientPubSubType>;
+  static constexpr const char* kName = "ddsrl/gradient";
+};
+template <>
+struct Topic<msg::LearnerState> {
+  using Support = SafeTypeSupport<msg::LearnerStatePubSubType>;
+  static constexpr const char* kName = "ddsrl/learner_state";
+};
+template <>
 struct Topic<msg::Control> {
   using Support = SafeTypeSupport<msg::ControlPubSubType>;
   static constexpr const char* kName = "ddsrl/control";
@@ -273,9 +283,18 @@ struct Participant::Impl {
   }
 };
 
-std::string sharded_topic(const char* name, int shard) {
-  return shard < 0 ? std::string(name) : std::string(name) + "/shard-" + std::to_string(shard);
+Subtopic::Subtopic(int shard) {
+  if (shard >= 0) suffix = "/shard-" + std::to_string(shard);
 }
+
+Subtopic Subtopic::learner(int index) {
+  Subtopic s;
+  if (index < 0) throw std::invalid_argument("a learner's subtopic needs an index of 0 or more");
+  s.suffix = "/learner-" + std::to_string(index);
+  return s;
+}
+
+std::string sharded_topic(const char* name, const Subtopic& subtopic) { return std::string(name) + subtopic.suffix; }
 
 std::string domain_problem(int domain, int participants) {
   if (domain < 0 || domain > kMaxDomain) {
@@ -433,8 +452,8 @@ bool Writer<T>::wait_for_acknowledgments(Clock::time_point deadline) const {
 }
 
 template <class T>
-std::unique_ptr<Writer<T>> Participant::writer(const std::string& profile_name, int shard) {
-  const std::string name = sharded_topic(Topic<T>::kName, shard);
+std::unique_ptr<Writer<T>> Participant::writer(const std::string& profile_name, const Subtopic& subtopic) {
+  const std::string name = sharded_topic(Topic<T>::kName, subtopic);
   if (options_.all_runs) throw DdsError("a participant of all runs only reads (no writer of " + name + ")");
   fdds::Topic* topic = impl_->topic<T>(name);
   fdds::DataWriterQos qos;
@@ -535,8 +554,8 @@ bool Reader<T>::wait_for_matched(int count, Clock::time_point deadline) const {
 }
 
 template <class T>
-std::unique_ptr<Reader<T>> Participant::reader(const std::string& profile_name, Signal* signal, int shard) {
-  const std::string name = sharded_topic(Topic<T>::kName, shard);
+std::unique_ptr<Reader<T>> Participant::reader(const std::string& profile_name, Signal* signal, const Subtopic& subtopic) {
+  const std::string name = sharded_topic(Topic<T>::kName, subtopic);
   fdds::Topic* topic = impl_->topic<T>(name);
   fdds::DataReaderQos qos;
   if (impl_->subscriber->get_datareader_qos_from_profile(profile_name, qos) != ReturnCode_t::RETCODE_OK) {
@@ -558,8 +577,8 @@ std::unique_ptr<Reader<T>> Participant::reader(const std::string& profile_name, 
 #define DDSRL_INSTANTIATE(T)                                                                  \
   template class Writer<T>;                                                                   \
   template class Reader<T>;                                                                   \
-  template std::unique_ptr<Writer<T>> Participant::writer<T>(const std::string&, int);       \
-  template std::unique_ptr<Reader<T>> Participant::reader<T>(const std::string&, Signal*, int);
+  template std::unique_ptr<Writer<T>> Participant::writer<T>(const std::string&, const Subtopic&); \
+  template std::unique_ptr<Reader<T>> Participant::reader<T>(const std::string&, Signal*, const Subtopic&);
 
 DDSRL_INSTANTIATE(msg::Experience)
 DDSRL_INSTANTIATE(msg::Parameters)
@@ -570,6 +589,8 @@ DDSRL_INSTANTIATE(msg::Status)
 DDSRL_INSTANTIATE(msg::ReplayProgress)
 DDSRL_INSTANTIATE(msg::Roster)
 DDSRL_INSTANTIATE(msg::Control)
+DDSRL_INSTANTIATE(msg::Gradient)
+DDSRL_INSTANTIATE(msg::LearnerState)
 #undef DDSRL_INSTANTIATE
 
 }  // namespace ddsrl::core::dds

@@ -74,8 +74,18 @@ std::string run_name_problem(const std::string& run);
 // The topic of a type that is not split over replay shards (Participant::writer, reader).
 constexpr int kUnsharded = -1;
 
-// The topic name of `name` ("ddsrl/experience") for `shard` (kUnsharded: `name` itself).
-std::string sharded_topic(const char* name, int shard);
+// Which of a type's topics an entity is on: the type's own (ddsrl/<kind>), one replay shard's
+// (ddsrl/<kind>/shard-<r>, core/replay_shards.hpp: made from the shard's number, so that
+// `writer<T>(profile, shard)` reads as it did), or one learner's (ddsrl/<kind>/learner-<k>:
+// the sample replies of learner k of fleet.learners, which reach no other learner).
+struct Subtopic {
+  Subtopic(int shard = kUnsharded);  // NOLINT(google-explicit-constructor): a shard number is a subtopic
+  static Subtopic learner(int index);
+  std::string suffix;  // "" (the type's own), "/shard-<r>" or "/learner-<k>"
+};
+
+// The topic name of `name` ("ddsrl/experience") on `subtopic` (kUnsharded: `name` itself).
+std::string sharded_topic(const char* name, const Subtopic& subtopic);
 
 struct ParticipantOptions {
   std::string qos_file;
@@ -124,18 +134,19 @@ class Participant {
   std::vector<std::string> stalled_handshakes(std::chrono::steady_clock::duration older_than) const;
 
   // A writer of T on topic ddsrl/<kind of T> in the run's partition with the QoS of
-  // `profile_name`; with `shard` >= 0, on ddsrl/<kind of T>/shard-<shard>: the topics of one
-  // replay shard of several (core/replay_shards.hpp), so that each shard's readers get only
-  // their own actors' experience and their own learners' requests. Throws DdsError when the
+  // `profile_name`; on a `subtopic` of a shard, ddsrl/<kind of T>/shard-<shard>: the topics of
+  // one replay shard of several (core/replay_shards.hpp), so that each shard's readers get only
+  // their own actors' experience and their own learners' requests (of a learner, likewise:
+  // only its own replies). Throws DdsError when the
   // profile is missing or Fast DDS refuses (with security: also when the identity's
   // permissions do not allow publishing T).
   template <class T>
-  std::unique_ptr<Writer<T>> writer(const std::string& profile_name, int shard = kUnsharded);
+  std::unique_ptr<Writer<T>> writer(const std::string& profile_name, const Subtopic& subtopic = {});
 
   // A reader, likewise. When `signal` is given (it must outlive the reader), it is notified
   // whenever data arrives.
   template <class T>
-  std::unique_ptr<Reader<T>> reader(const std::string& profile_name, Signal* signal = nullptr, int shard = kUnsharded);
+  std::unique_ptr<Reader<T>> reader(const std::string& profile_name, Signal* signal = nullptr, const Subtopic& subtopic = {});
 
   struct Impl;
 
