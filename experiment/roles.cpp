@@ -78,6 +78,13 @@ learner::LearnerNodeOptions learner_options(const RunConfig& c, const FleetArgs&
   o.dds = dds_options(a, "learner");
   o.id = node_id(a, "learner");
   o.algorithm = c.algorithm;
+  o.learners = c.fleet.learners;
+  if (o.learners > 1) {
+    // Each of L learners trains on its part of every batch (checked when the config loaded).
+    std::string why;
+    o.algorithm = c.algorithm->data_parallel_part(o.learners, why);
+    if (!o.algorithm) throw core::ConfigError(c.path + ": fleet.learners: " + why);
+  }
   o.seed = c.seed;
   o.publish_every = c.fleet.publish_every;
   o.inflight = c.fleet.inflight;
@@ -85,7 +92,7 @@ learner::LearnerNodeOptions learner_options(const RunConfig& c, const FleetArgs&
   if (c.algorithm->experience() == core::ExperienceKind::kTransitions) {
     o.shard_capacity = core::shard_share(c.algorithm->replay().buffer_size, c.fleet.replay_shards);  // as replay_options
   }
-  o.chunks_per_update = c.fleet.actors;
+  o.chunks_per_update = c.fleet.actors / c.fleet.learners;  // learner k: the rollouts of actors k, k + L, ...
   o.max_policy_lag = c.fleet.max_policy_lag;
   o.checkpoint_metadata = policy_metadata(c, 0);
   o.run_folder = run_folder(a);

@@ -78,6 +78,22 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
                               c.algorithm_name + ".buffer_size (" + std::to_string(share) + ")");
     }
   }
+  fc.learners = static_cast<int>(f.integer("learners", 1, 1, 8));
+  if (fc.learners > 1) {
+    std::string why;
+    if (!c.algorithm->data_parallel_part(fc.learners, why)) {
+      throw core::ConfigError(c.path + ": fleet.learners " + std::to_string(fc.learners) + " with algorithm " +
+                              c.algorithm_name + ": " + why);
+    }
+    if (fc.replay_shards > 1) {
+      throw core::ConfigError(c.path + ": fleet.learners > 1 with fleet.replay_shards > 1 is not supported yet (one of them must be 1)");
+    }
+    // Learner k trains on the rollouts of actors k, k + L, ...: every learner as many.
+    if (rollouts && fc.actors % fc.learners != 0) {
+      throw core::ConfigError(c.path + ": fleet.actors " + std::to_string(fc.actors) + " is not a multiple of fleet.learners " +
+                              std::to_string(fc.learners) + ": each learner trains on the rollouts of an equal share of the actors");
+    }
+  }
   // An off-policy actor's chunk is chunk_steps vector steps of its envs: one longer than the
   // replay takes in (core::ChunkExpectation) would be built, sent and always refused.
   const long max_chunk = core::ChunkExpectation{}.max_steps;

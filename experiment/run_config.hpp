@@ -40,6 +40,12 @@ struct FleetConfig {
   // shard in proportion to its size. At most fleet.actors (a shard without an actor would hold
   // nothing).
   int replay_shards = 1;
+  // Learner processes training one model data-parallel (learner/node/learner_group.hpp): each
+  // draws 1/learners of every batch (dqn) or takes the rollouts of actors i with
+  // i mod learners == its index and 1/learners of every minibatch (ppo); gradients are
+  // averaged at every update, the lowest-index living learner publishes. dqn and ppo only; at
+  // most 8; not yet with replay_shards > 1.
+  int learners = 1;
 
   int actor_envs(int envs) const { return envs_per_actor > 0 ? envs_per_actor : std::max(1, envs / actors); }
 };

@@ -32,7 +32,7 @@ experiment::MetricsRow fleet_row(const FleetStatus& f, experiment::Rates& rates,
   if (std::isnan(row.steps_per_second)) row.steps_per_second = t > 0 ? steps / t : NAN;
   row.episodes = static_cast<double>(f.episodes());
   row.mean_return_100 = f.mean_return_100();
-  row.policy_lag = f.counter("learner-0", "policy_lag", NAN);
+  row.policy_lag = f.counter(f.lead_learner(), "policy_lag", NAN);
   // Replay shards: what they hold and move together.
   row.replay_size = f.sum("replay", "size", NAN);
   double inserts = NAN, samples = NAN;
@@ -42,10 +42,10 @@ experiment::MetricsRow fleet_row(const FleetStatus& f, experiment::Rates& rates,
     if (!std::isnan(s)) samples = (std::isnan(samples) ? 0 : samples) + s;
   }
   if (std::isnan(inserts)) inserts = f.sum("replay", "steps", NAN);
-  if (std::isnan(samples)) samples = f.counter("learner-0", "consumed_steps", NAN);
+  if (std::isnan(samples)) samples = f.counter(f.lead_learner(), "consumed_steps", NAN);
   row.inserts_per_second = rates.rate("inserts", inserts, t);
   row.samples_per_second = rates.rate("samples", samples, t);
-  row.updates = f.counter("learner-0", "updates", NAN);
+  row.updates = f.counter(f.lead_learner(), "updates", NAN);
   row.updates_per_second = rates.rate("updates", row.updates, t);
   row.replay_steps = f.sum("replay", "steps", NAN);
   return row;
@@ -53,7 +53,7 @@ experiment::MetricsRow fleet_row(const FleetStatus& f, experiment::Rates& rates,
 
 core::Metrics fleet_learner_metrics(const FleetStatus& f) {
   core::Metrics out;
-  for (const core::Metric& m : f.counters("learner-0")) {
+  for (const core::Metric& m : f.counters(f.lead_learner())) {
     if (m.name.find('/') != std::string::npos) out.push_back(m);
   }
   double epsilon = 0;

@@ -217,6 +217,13 @@ std::vector<std::string> FleetStatus::keys(const std::string& role) const {
   return out;
 }
 
+std::string FleetStatus::lead_learner() const {
+  for (const std::string& key : keys("learner")) {
+    if (counter(key, "group.coordinator") == 1) return key;
+  }
+  return "learner-0";
+}
+
 std::optional<core::dds::StopCause> FleetStatus::stop_cause(const std::string& key) const {
   auto p = known_.find(key);
   if (p == known_.end() || p->second.state != "stopping") return std::nullopt;

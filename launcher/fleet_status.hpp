@@ -89,6 +89,10 @@ class FleetStatus {
   const core::Metrics& counters(const std::string& key) const;
   // Keys ("actor-0", ...) of the launcher's processes of `role`.
   std::vector<std::string> keys(const std::string& role) const;
+  // The learner whose counters speak for the run's training: of a group of learners
+  // (fleet.learners), the one coordinating it (its Status says group.coordinator 1), else
+  // learner-0.
+  std::string lead_learner() const;
   // Why a process stopped, by its last Status ("stopping"), when it said.
   std::optional<core::dds::StopCause> stop_cause(const std::string& key) const;
 

@@ -110,7 +110,8 @@ class Launcher {
     }
     log::add_file(folder_->path("launcher.log"));
     if (const std::string why =
-            core::dds::domain_problem(fleet_.domain, c_.fleet.actors + c_.fleet.replay_shards - 1 + kOtherParticipants);
+            core::dds::domain_problem(fleet_.domain, c_.fleet.actors + c_.fleet.replay_shards - 1 + c_.fleet.learners - 1 +
+                                                     kOtherParticipants);
         !why.empty()) {
       throw core::ConfigError(why);
     }
@@ -225,7 +226,7 @@ class Launcher {
         folder_->dir().string(), [this](const Proc& p) { return role_extras(p); });
     supervisor_->set_first_incarnation(first_incarnation_);
     for (int r = 0; r < c_.fleet.replay_shards; ++r) supervisor_->start("replay", static_cast<std::uint32_t>(r));
-    supervisor_->start("learner", 0);
+    for (int k = 0; k < c_.fleet.learners; ++k) supervisor_->start("learner", static_cast<std::uint32_t>(k));
     for (int i = 0; i < c_.fleet.actors; ++i) {
       if (o_.remote_actors) {
         fleet_status_.expect_remote("actor-" + std::to_string(i));
@@ -431,6 +432,10 @@ class Launcher {
   // ones, so its mark is that first publication (first_updates_), whenever it comes.
   bool learning_again(const Proc& p, const UpdateMark& mark) const {
     if (!latest_) return false;
+    if (p.role == "learner" && c_.fleet.learners > 1) {
+      // One of a group: it took the group's weights as it joined; the group goes on learning.
+      return fleet_status_.counter(p.key(), "group.members") > 0 && latest_->updates() > mark.updates;
+    }
     if (p.role == "learner") {
       const auto first = first_updates_.find(p.incarnation);
       return first != first_updates_.end() && latest_->incarnation() == p.incarnation && latest_->updates() > first->second;
@@ -497,7 +502,7 @@ class Launcher {
   std::uint64_t replay_steps() const { return static_cast<std::uint64_t>(fleet_status_.sum("replay", "steps")); }
   // How many versions behind the learner's weights the data of its last update was.
   std::uint64_t policy_lag() const {
-    return static_cast<std::uint64_t>(fleet_status_.counter("learner-0", "policy_lag"));
+    return static_cast<std::uint64_t>(fleet_status_.counter(fleet_status_.lead_learner(), "policy_lag"));
   }
   std::uint64_t version() const { return latest_ ? latest_->version() : 0; }
   double eval_mean() const { return judged_ ? eval_.mean : NAN; }
@@ -780,7 +785,7 @@ class Launcher {
                           {"replay_recovery", fleet_status_.replay_recovery_json()},
                           {"resumed", !o_.resume.empty()},
                           {"seed", c_.seed},
-                          {"updates", fleet_status_.counter("learner-0", "updates")},
+                          {"updates", fleet_status_.counter(fleet_status_.lead_learner(), "updates")},
                           {"stop_reason", failure_.empty() ? stop_reason_ : "failed"},
                           {"stopped_by", stopped_by_json()},
                           {"eval_mean", judged_ ? json(eval_.mean) : json()},

@@ -64,6 +64,17 @@ class Algorithm {
   virtual core::ActingSpec acting(const Problem& problem) const = 0;
   // The replay of a transitions algorithm (undefined for rollouts: throws std::logic_error).
   virtual core::ReplaySpec replay() const;
+
+  // The algorithm as each of `learners` data-parallel learners runs it (fleet.learners,
+  // learner/gradient_sync.hpp): every one of them trains on 1/learners of each batch
+  // (transitions) or minibatch (rollouts), so that together they make the update one learner
+  // makes on the whole. nullptr, with `why` set, when its learner cannot combine updates
+  // (set_gradient_sync) or a size does not divide; `why` names the config key.
+  virtual std::shared_ptr<const Algorithm> data_parallel_part(int learners, std::string& why) const {
+    (void)learners;
+    why = "its learner cannot combine its updates with other learners' (data-parallel learners: dqn, ppo)";
+    return nullptr;
+  }
 };
 
 // What an algorithm sets in the shared sections when the config does not.

@@ -185,6 +185,18 @@ class DqnAlgorithm final : public Algorithm {
 
   core::ReplaySpec replay() const override { return s_.replay; }
 
+  std::shared_ptr<const Algorithm> data_parallel_part(int learners, std::string& why) const override {
+    if (learners < 1 || s_.learner.batch_size % learners != 0) {
+      why = "dqn.batch_size " + std::to_string(s_.learner.batch_size) + " is not a multiple of fleet.learners " +
+            std::to_string(learners) + ": each learner samples an equal part of every batch";
+      return nullptr;
+    }
+    DqnSettings part = s_;
+    part.learner.batch_size /= learners;
+    part.replay.batch_size = part.learner.batch_size;
+    return std::make_shared<DqnAlgorithm>(std::move(part));
+  }
+
  private:
   DqnSettings s_;
 };

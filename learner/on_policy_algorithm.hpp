@@ -19,6 +19,7 @@ class OnPolicyAlgorithm : public Algorithm {
  protected:
   // The model as the actor-critic it is; throws std::invalid_argument for another kind.
   static core::ActorCritic& actor_critic(core::Model& model);
+  int rollout_steps() const { return n_steps_; }  // n_steps
 
  private:
   int n_steps_;

@@ -221,6 +221,17 @@ class PpoAlgorithm final : public OnPolicyAlgorithm {
     return std::make_unique<Ppo>(actor_critic(model), config_, seed + 1);
   }
 
+  std::shared_ptr<const Algorithm> data_parallel_part(int learners, std::string& why) const override {
+    if (learners < 1 || config_.minibatch_size % learners != 0) {
+      why = "ppo.minibatch_size " + std::to_string(config_.minibatch_size) + " is not a multiple of fleet.learners " +
+            std::to_string(learners) + ": each learner's minibatch is an equal part of every minibatch";
+      return nullptr;
+    }
+    PpoConfig part = config_;
+    part.minibatch_size /= learners;
+    return std::make_shared<PpoAlgorithm>(part, rollout_steps());
+  }
+
  private:
   PpoConfig config_;
 };

@@ -43,7 +43,8 @@ ddsrl_test(continuous_explorer_test SOURCES actor/continuous_explorer_test.cpp L
 ddsrl_test(imitation_collector_test SOURCES actor/imitation_collector_test.cpp LIBS ddsrl_actor)
 ddsrl_test(trpo_test SOURCES learner/trpo_test.cpp LIBS ddsrl_learner ddsrl_actor)
 # Data-parallel learners: two on halves make one learner's updates on the whole (DQN, PPO).
-ddsrl_test(gradient_sync_test SOURCES learner/gradient_sync_test.cpp LIBS ddsrl_learner ddsrl_actor)
+ddsrl_test(gradient_sync_test SOURCES learner/gradient_sync_test.cpp LIBS ddsrl_learner_node ddsrl_actor)
+target_compile_definitions(gradient_sync_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Every algorithm's learner restored from a snapshot makes bit-identical updates.
 ddsrl_test(learner_state_test SOURCES learner/learner_state_test.cpp LIBS ddsrl_learner ddsrl_actor)
 # A learner process's snapshot: restored exactly, hostile ones refused, the previous one after a crash.
@@ -311,6 +312,8 @@ target_compile_definitions(replay_requests_test PRIVATE DDSRL_SOURCE_DIR="${PROJ
 add_dependencies(replay_requests_test ddsrl)
 # A real learner with two replay shards played by the test process (batches in parts, refusals,
 # a shard's restart), and a real replay as one shard of two.
+ddsrl_test(learner_group_test SOURCES fleet/learner_group_test.cpp LIBS ddsrl_learner_node)
+target_compile_definitions(learner_group_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ddsrl_test(sharded_learner_test SOURCES fleet/sharded_learner_test.cpp LIBS ddsrl_launcher)
 target_compile_definitions(sharded_learner_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            DDSRL_BINARY="$<TARGET_FILE:ddsrl>")

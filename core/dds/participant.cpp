@@ -113,10 +113,12 @@ std::mutex& loaded_mutex() {
 
 constexpr const char* kWriterProfiles[] = {profile::kExperienceWriter, profile::kParametersWriter,
                                            profile::kRequestWriter,    profile::kReplyWriter,
-                                           profile::kStatusWriter,     profile::kControlWriter};
+                                           profile::kStatusWriter,     profile::kControlWriter,
+                                           profile::kGroupWriter};
 constexpr const char* kReaderProfiles[] = {profile::kExperienceReader, profile::kParametersReader,
                                            profile::kRequestReader,    profile::kReplyReader,
-                                           profile::kStatusReader,     profile::kControlReader};
+                                           profile::kStatusReader,     profile::kControlReader,
+                                           profile::kGroupReader};
 
 }  // namespace
 

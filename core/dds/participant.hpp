@@ -46,6 +46,8 @@ inline constexpr const char* kStatusWriter = "ddsrl.status.writer";  // Status, 
 inline constexpr const char* kStatusReader = "ddsrl.status.reader";
 inline constexpr const char* kControlWriter = "ddsrl.control.writer";  // Control, Roster
 inline constexpr const char* kControlReader = "ddsrl.control.reader";
+inline constexpr const char* kGroupWriter = "ddsrl.group.writer";  // Gradient, LearnerState
+inline constexpr const char* kGroupReader = "ddsrl.group.reader";
 }  // namespace profile
 
 // Loads `qos_file` into Fast DDS and checks that it defines every profile above. A process

@@ -152,6 +152,25 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 
+    <!-- Learner group (fleet.learners > 1: Gradient, LearnerState, learner -> learners): every
+         update's gradients, one combination at a time. RELIABLE, for a lost part stalls the
+         round for the peer timeout; KEEP_LAST, not KEEP_ALL, so that a dead peer's reader
+         (matched until its lease ends) never blocks the living: a peer is at most one round
+         behind, and 32 samples are many rounds and heartbeats. -->
+    <data_writer profile_name="ddsrl.group.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>32</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind>
+          <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time></reliability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="ddsrl.group.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
     <!-- Status heartbeats (every process -> launcher): the newest few are enough.
          TRANSIENT_LOCAL: a launcher whose discovery of a process completes late still gets
          its latest heartbeat (and sees "ready" at once). -->

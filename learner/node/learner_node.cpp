@@ -48,11 +48,19 @@ LearnerNode::LearnerNode(LearnerNodeOptions options)
   }
   shard_sizes_.assign(shards, -1);
   answered_.assign(shards, false);
-  replies_ = participant_->reader<msg::SampleReply>(core::dds::profile::kReplyReader, &signal_);
+  if (options_.learners < 1 || options_.learners > LearnerGroup::kMaxLearners) {
+    throw std::invalid_argument("learners must be 1.." + std::to_string(LearnerGroup::kMaxLearners));
+  }
+  // A learner of several gets the replies to its own requests only.
+  replies_ = participant_->reader<msg::SampleReply>(
+      core::dds::profile::kReplyReader, &signal_,
+      options_.learners > 1 ? core::dds::Subtopic::learner(static_cast<int>(options_.id.index)) : core::dds::Subtopic{});
   progress_ = participant_->reader<msg::ReplayProgress>(core::dds::profile::kStatusReader, &signal_);
   bool restored = false;
   if (!options_.snapshot_dir.empty()) {
-    snapshots_ = std::make_unique<core::io::SnapshotStore>(options_.snapshot_dir, "learner");
+    // Each learner of a group its own files (index 0 keeps the name of a learner alone).
+    const std::string name = options_.id.index == 0 ? "learner" : "learner" + std::to_string(options_.id.index);
+    snapshots_ = std::make_unique<core::io::SnapshotStore>(options_.snapshot_dir, name);
     restored = restore();
   }
   epoch_ = std::max(epoch_, options_.min_epoch);
@@ -63,6 +71,70 @@ LearnerNode::LearnerNode(LearnerNodeOptions options)
   if (snapshots_ && options_.snapshot_seconds > 0) {
     next_snapshot_ = Clock::now() + std::chrono::milliseconds(static_cast<long>(options_.snapshot_seconds * 1000));
   }
+  if (options_.learners > 1) {
+    LearnerGroup::Options g;
+    g.learners = options_.learners;
+    g.peer_timeout = options_.group_peer_timeout;
+    group_ = std::make_unique<LearnerGroup>(*participant_, options_.id, g);
+    attach_group();
+  }
+}
+
+void LearnerNode::attach_group() {
+  const bool attached = rollout_learner_ ? rollout_learner_->set_gradient_sync(group_.get())
+                                         : transition_learner_->set_gradient_sync(group_.get());
+  if (!attached) throw std::invalid_argument("this algorithm's learner cannot train in a group of learners");
+}
+
+std::uint64_t LearnerNode::fingerprint() {
+  model_->get_weights(weights_);
+  return weights_fingerprint(weights_);
+}
+
+void LearnerNode::adopt_group_state(const std::vector<std::uint8_t>& bytes) {
+  core::io::SnapshotFile file = core::io::SnapshotFile::parse(bytes, "the group's learner state", kLearnerSnapshotKind);
+  RestoredLearner r = decode_learner_snapshot(file, *options_.algorithm, options_.problem, options_.seed);
+  rollout_learner_.reset();
+  transition_learner_.reset();
+  model_ = std::move(r.model);
+  rollout_learner_ = std::move(r.rollout);
+  transition_learner_ = std::move(r.transition);
+  attach_group();
+  // The group's counters, epoch included: its versions are this learner's from now on.
+  const LearnerProgress& p = r.progress;
+  epoch_ = p.epoch;
+  version_ = p.version;
+  published_ = p.version + 1;
+  updates_ = p.updates;
+  consumed_steps_ = p.consumed_steps;
+  returns_ = p.returns;
+  waiting_chunks_.clear();
+}
+
+bool LearnerNode::group_member() {
+  if (!group_) return true;
+  const bool was_member = group_->phase() == LearnerGroup::Phase::kMember;
+  bool adopted = false;
+  const LearnerGroup::Phase phase = group_->advance(
+      [this] {
+        const LearnerProgress p{epoch_, version_, updates_, consumed_steps_, returns_};
+        return encode_learner_snapshot(p, *model_, rollout_learner_.get(), transition_learner_.get());
+      },
+      [&](const std::vector<std::uint8_t>& bytes) {
+        adopt_group_state(bytes);
+        adopted = true;
+      });
+  if (phase != LearnerGroup::Phase::kMember) return false;
+  if (!was_member && !adopted) {
+    publish();  // a group of its own: its first version, as a learner alone starts
+  } else if (group_->coordinator() && !coordinating_ && was_member) {
+    // A takeover: the version the coordinator before it last published, from this learner
+    // now (an on-policy fleet waits for the next version otherwise).
+    core::log::info() << "coordinating the group of learners from version " << version_;
+    publish(false);
+  }
+  coordinating_ = group_->coordinator();
+  return true;
 }
 
 bool LearnerNode::restore() {
@@ -136,7 +208,9 @@ void LearnerNode::finish() {
 LearnerNode::~LearnerNode() = default;
 
 int LearnerNode::run() {
-  publish();  // version 0: actors start at once, and late joiners get it (transient-local)
+  // Version 0: actors start at once, and late joiners get it (transient-local). A group's
+  // first version comes when it forms (group_member()).
+  if (!group_) publish();
   return loop_->run(*this);
 }
 
@@ -155,8 +229,9 @@ void LearnerNode::reissue(const char* why) {
   while (batches_.size() > kMaxBatchesKept) retire_batch(batches_.begin()->first);
   fill_pipeline();
   // On-policy actors collect one chunk per version and then wait for the next: if the chunks
-  // the lost replies carried are gone, only a new version makes them collect again.
-  if (kind_ == core::ExperienceKind::kRollouts) publish();
+  // the lost replies carried are gone, only a new version makes them collect again. (Not in
+  // a group: its members count versions alike, and one reissuing must not count ahead.)
+  if (kind_ == core::ExperienceKind::kRollouts && !group_) publish();
 }
 
 void LearnerNode::reask_shard(std::uint32_t shard, const char* why) {
@@ -272,6 +347,7 @@ void LearnerNode::watch_replay() {
 
 bool LearnerNode::step() {
   snapshot_when_due();
+  if (!group_member()) return false;
   // Requests go out once the replay service listens and can answer: a request or reply
   // written before its reader matched would reach nobody (the topics are volatile).
   if (!requested_) {
@@ -434,7 +510,10 @@ void LearnerNode::rollout_reply(msg::SampleReply& reply) {
   wire::to_rollout(use, options_.problem.network.discrete, rollout_);
   const float progress = std::max(
       0.0f, 1.0f - static_cast<float>(consumed_steps_) / static_cast<float>(options_.problem.total_env_steps));
-  consumed_steps_ += static_cast<std::uint64_t>(rollout_.size());
+  // A group's update is every learner's rollout together: the schedules run as for one
+  // learner on all of them (and alike in every member).
+  consumed_steps_ += static_cast<std::uint64_t>(rollout_.size()) * static_cast<std::uint64_t>(options_.learners);
+  if (group_) group_->begin_update(fingerprint());
   rollout_learner_->learn(rollout_, progress, metrics_);
   waiting_chunks_.erase(waiting_chunks_.begin(), waiting_chunks_.begin() + static_cast<long>(need));
   updated();
@@ -492,9 +571,12 @@ void LearnerNode::learn_transitions(std::uint64_t batch_id) {
     }
   }
   const core::ReplaySpec replay = options_.algorithm->replay();
-  const double expected_updates = std::max(
-      1.0, static_cast<double>(options_.problem.total_env_steps) * replay.samples_per_insert / replay.batch_size);
+  // A group's batch is every learner's part together (replay.batch_size is one part).
+  const double expected_updates =
+      std::max(1.0, static_cast<double>(options_.problem.total_env_steps) * replay.samples_per_insert /
+                        (static_cast<double>(replay.batch_size) * options_.learners));
   const float progress = static_cast<float>(std::min(1.0, static_cast<double>(updates_) / expected_updates));
+  if (group_) group_->begin_update(fingerprint());
   transition_learner_->learn(batch_data_, progress, new_priorities_, metrics_);
   if (replay.prioritized()) {
     // Each shard gets the priorities of its own keys (the parts lie side by side, in shard order).
@@ -535,10 +617,11 @@ void LearnerNode::updated() {
   if (updates_ % static_cast<std::uint64_t>(options_.publish_every) == 0) publish();
 }
 
-void LearnerNode::publish() {
+void LearnerNode::publish(bool next) {
+  if (next) version_ = published_++;
+  if (group_ && !group_->coordinator()) return;
   msg::Parameters p;
   core::dds::stamp(options_.id, p);
-  version_ = published_++;
   p.version(version_);
   p.epoch(epoch_);
   p.updates(updates_);
@@ -591,6 +674,12 @@ void LearnerNode::fill_status(msg::Status& s) {
     for (std::size_t r = 0; r < shard_sizes_.size(); ++r) {
       c.push_back({"shard_size." + std::to_string(r), static_cast<double>(std::max<std::int64_t>(0, shard_sizes_[r]))});
     }
+  }
+  if (group_) {
+    group_->counters(c);
+    // 48 bits: exact in a Status counter (a double); equal in every member of the group.
+    c.push_back({"weights_fingerprint", static_cast<double>(fingerprint() & ((std::uint64_t{1} << 48) - 1))});
+    c.push_back({"weights_fingerprint_updates", static_cast<double>(updates_)});  // the update it is of
   }
   for (const auto& [why, n] : rejected_) c.push_back({"rejected_" + why, static_cast<double>(n)});
   c.insert(c.end(), metrics_.begin(), metrics_.end());

@@ -19,6 +19,16 @@
 // weights of the draw as it happened), and each shard gets back the priorities of its own keys.
 // Rollout chunks are asked of each shard's queue, `inflight` requests per shard.
 //
+// Data-parallel learners (`learners` > 1, learner/node/learner_group.hpp): this learner is
+// one of a group that trains one model. It asks for its own part of every batch (the replay
+// answers it on its own reply topic, ddsrl/sample_reply/learner-<index>), combines every
+// update's gradients with the others', and publishes Parameters only while it coordinates
+// the group (the lowest index alive); every member counts versions alike, so a takeover
+// publishes versions that keep rising. It trains only once it is a member: a learner that
+// starts takes the group's whole state first, and one expelled from the group (its weights
+// differ, it was dropped) throws LearnerGroup::Expelled out of run(), so that its restart
+// joins again.
+//
 // Snapshots (learner/learner_snapshot.hpp: weights, learner state, counters, statistics) go to
 // `snapshot_dir` through core::io::SnapshotStore (the newest two kept): once at a fresh start,
 // every `snapshot_seconds`, on a Control checkpoint and on SIGTERM before it exits. At start it
@@ -45,6 +55,7 @@
 #include "core/dds/participant.hpp"
 #include "core/io/snapshot_store.hpp"
 #include "learner/algorithm.hpp"
+#include "learner/node/learner_group.hpp"
 
 namespace ddsrl::learner {
 
@@ -57,6 +68,8 @@ struct LearnerNodeOptions {
   int publish_every = 1;  // updates between Parameters
   int inflight = 4;       // batches (rollouts: requests per shard) kept outstanding
   int replay_shards = 1;  // fleet.replay_shards
+  int learners = 1;       // fleet.learners: the group this one is learner id.index of
+  std::chrono::milliseconds group_peer_timeout{5000};  // LearnerGroup::Options::peer_timeout
   // The most a shard's table holds (transitions): a reply or progress claiming more is refused.
   std::int64_t shard_capacity = std::int64_t{1} << 40;
   // Rollouts.
@@ -90,7 +103,9 @@ class LearnerNode final : public core::dds::NodeWork {
 
   // core::dds::NodeWork.
   bool step() override;
-  std::string state() const override { return requested_ ? "ready" : "starting"; }
+  std::string state() const override {
+    return requested_ && (!group_ || group_->phase() == LearnerGroup::Phase::kMember) ? "ready" : "starting";
+  }
   void fill_status(msg::Status& status) override;
   std::string checkpoint(const std::string& path) override;
   void finish() override;
@@ -119,7 +134,16 @@ class LearnerNode final : public core::dds::NodeWork {
   void transition_part(const msg::SampleReply& reply);
   void learn_transitions(std::uint64_t batch_id);
   void updated();
-  void publish();
+  // The next version (`next`), or the current one again, to the actors; in a group only its
+  // coordinator writes (every member counts the versions).
+  void publish(bool next = true);
+  // Joins, or keeps up, the learner group; whether this learner may train now.
+  bool group_member();
+  // The group's whole state, from its coordinator, in place of this learner's.
+  void adopt_group_state(const std::vector<std::uint8_t>& bytes);
+  // Hands the current learner to the group for its combinations; throws when it cannot.
+  void attach_group();
+  std::uint64_t fingerprint();
   // Takes the newest snapshot that verifies into the model, the learner and the counters;
   // false when there is none to take.
   bool restore();
@@ -197,6 +221,10 @@ class LearnerNode final : public core::dds::NodeWork {
   std::chrono::steady_clock::duration first_reply_wait_ = std::chrono::seconds(1);
   std::chrono::steady_clock::time_point requested_at_{};
   double waited_before_requests_ = 0;
+  // Data-parallel learners.
+  std::unique_ptr<LearnerGroup> group_;
+  std::vector<float> weights_;  // scratch for fingerprints
+  bool coordinating_ = false;   // as of the last step
 };
 
 }  // namespace ddsrl::learner

@@ -1,19 +1,25 @@
 // Data-parallel learners (learner/gradient_sync.hpp): two learners, each on half of every
-// batch, their gradients and batch statistics combined through an in-process group, make the
-// updates one learner makes on the whole batches (to float rounding), and stay identical to
-// each other (exactly): DQN (prioritized importance weights, so the whole batch's largest
-// weight matters) and PPO (advantage normalization over the whole minibatch, several epochs).
+// batch, their gradients and batch statistics combined through a group, make the updates one
+// learner makes on the whole batches (to float rounding), and stay identical to each other
+// (exactly): DQN (prioritized importance weights, so the whole batch's largest weight matters)
+// and PPO (advantage normalization over the whole minibatch, several epochs). Each with both
+// groups: the in-process reference, and learner processes' LearnerGroup over DDS
+// (learner/node/learner_group.hpp: two members, each on its own participant, in one process).
 #include "learner/gradient_sync.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <latch>
 #include <random>
 #include <thread>
 
 #include "actor/rollout_collector.hpp"
 #include "core/config.hpp"
 #include "envs/registry.hpp"
+#include "core/dds/participant.hpp"
 #include "learner/algorithm.hpp"
+#include "learner/node/learner_group.hpp"
 #include "small_problem.hpp"
 
 using namespace ddsrl;
@@ -48,6 +54,51 @@ TEST(InProcessSyncGroup, EveryMemberGetsTheCombinedValues) {
 }
 
 using testing_learner::small_problem;
+
+// Runs train(l, sync) for members 0 and 1 of a group, each on its own thread: "in_process",
+// or "dds" (each member a LearnerGroup on its own participant, formed before it trains).
+using Train = std::function<void(int member, learner::GradientSync& sync)>;
+void with_two_members(const std::string& kind, const Train& train) {
+  std::vector<std::thread> threads;
+  if (kind == "in_process") {
+    learner::InProcessSyncGroup group(2);
+    for (int l = 0; l < 2; ++l) threads.emplace_back([&, l] { train(l, group.member(l)); });
+    for (auto& t : threads) t.join();
+    return;
+  }
+  const std::string run = "sync-" + std::to_string(getpid());
+  const int domain = 216 + static_cast<int>(getpid() % 6);  // domains no other test uses
+  std::latch done(2);  // a member's last values must reach the other before its writer goes
+  for (int l = 0; l < 2; ++l) {
+    threads.emplace_back([&, l] {
+      core::dds::Participant participant({DDSRL_SOURCE_DIR "/deploy/qos/default.xml", domain, run, "learner-" + std::to_string(l)});
+      learner::LearnerGroup::Options o;
+      o.listen = std::chrono::milliseconds(300);
+      o.heartbeat = std::chrono::milliseconds(50);
+      learner::LearnerGroup group(participant, {run, "learner", static_cast<std::uint32_t>(l), 1}, o);
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+      while (group.advance([] { return std::vector<std::uint8_t>{1}; }, [](const std::vector<std::uint8_t>&) {}) !=
+                 learner::LearnerGroup::Phase::kMember &&
+             std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));  // polling a condition, with a deadline
+      }
+      EXPECT_EQ(group.phase(), learner::LearnerGroup::Phase::kMember) << "member " << l << " joined no group";
+      if (group.phase() == learner::LearnerGroup::Phase::kMember) {
+        // Learner 1 joins when learner 0 has formed the group: wait until both are members.
+        while (group.members() < 2 && std::chrono::steady_clock::now() < deadline) {
+          group.advance([] { return std::vector<std::uint8_t>{1}; }, [](const std::vector<std::uint8_t>&) {});
+          std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+        EXPECT_EQ(group.members(), 2);
+        train(l, group);
+      }
+      done.arrive_and_wait();
+    });
+  }
+  for (auto& t : threads) t.join();
+}
+
+class GradientSync : public testing::TestWithParam<std::string> {};
 
 std::shared_ptr<learner::Algorithm> algorithm(const std::string& name, const std::string& section) {
   core::ConfigNode root = core::ConfigNode::load_string(name + ": " + section + "\n", "test.yaml");
@@ -84,7 +135,7 @@ void expect_near(const std::vector<float>& a, const std::vector<float>& b, const
   EXPECT_LT(worst, 1e-5 * std::max(1.0, scale)) << what << ": largest difference " << worst;
 }
 
-TEST(GradientSync, TwoDqnLearnersOnHalvesMakeTheWholeBatchesUpdates) {
+TEST_P(GradientSync, TwoDqnLearnersOnHalvesMakeTheWholeBatchesUpdates) {
   const auto dqn = algorithm("dqn", "{batch_size: 64, sampler: prioritized, target_update_every: 2, learning_rate: 0.01}");
   auto env = envs::make_vector_env("CartPole-v1", 1);
   const learner::Problem p = small_problem(*env);
@@ -116,24 +167,19 @@ TEST(GradientSync, TwoDqnLearnersOnHalvesMakeTheWholeBatchesUpdates) {
     whole_priorities.insert(whole_priorities.end(), priorities.begin(), priorities.end());
   }
   // Two on halves.
-  learner::InProcessSyncGroup group(2);
   std::vector<std::unique_ptr<core::Model>> models;
   std::vector<std::vector<double>> part_priorities(2);
   for (int l = 0; l < 2; ++l) models.push_back(dqn->make_model(p, 3));
-  std::vector<std::thread> threads;
-  for (int l = 0; l < 2; ++l) {
-    threads.emplace_back([&, l] {
-      auto learner = dqn->make_transition_learner(*models[l], p, 3);
-      ASSERT_TRUE(learner->set_gradient_sync(&group.member(l)));
-      std::vector<double> pr;
-      core::Metrics m;
-      for (const auto& b : data) {
-        learner->learn(part(b, 32 * l, 32), 0.5f, pr, m);
-        part_priorities[l].insert(part_priorities[l].end(), pr.begin(), pr.end());
-      }
-    });
-  }
-  for (auto& t : threads) t.join();
+  with_two_members(GetParam(), [&](int l, learner::GradientSync& sync) {
+    auto learner = dqn->make_transition_learner(*models[l], p, 3);
+    ASSERT_TRUE(learner->set_gradient_sync(&sync));
+    std::vector<double> pr;
+    core::Metrics m;
+    for (const auto& b : data) {
+      learner->learn(part(b, 32 * l, 32), 0.5f, pr, m);
+      part_priorities[l].insert(part_priorities[l].end(), pr.begin(), pr.end());
+    }
+  });
   EXPECT_EQ(weights(*models[0]), weights(*models[1])) << "the learners' weights stay identical";
   expect_near(weights(*models[0]), weights(*whole_model), "two learners against one");
   // Each learner's priorities are its own half's, as the one learner's for those transitions.
@@ -180,7 +226,7 @@ core::Rollout side_by_side(const core::Rollout& a, const core::Rollout& b) {
   return r;
 }
 
-TEST(GradientSync, TwoPpoLearnersOnHalvesMakeTheWholeRolloutsUpdates) {
+TEST_P(GradientSync, TwoPpoLearnersOnHalvesMakeTheWholeRolloutsUpdates) {
   // Each epoch one minibatch of the whole rollout (each learner's half of it), so that the
   // shuffle does not decide which steps meet in a minibatch.
   const std::string common = "n_steps: 64, epochs: 3, learning_rate: 0.001, normalize_advantage: true, target_kl: 1.0";
@@ -203,24 +249,21 @@ TEST(GradientSync, TwoPpoLearnersOnHalvesMakeTheWholeRolloutsUpdates) {
   core::Metrics metrics;
   for (const auto& r : wholes) whole->learn(r, 1.0f, metrics);
 
-  learner::InProcessSyncGroup group(2);
   std::vector<std::unique_ptr<core::Model>> models;
   for (int l = 0; l < 2; ++l) models.push_back(part_ppo->make_model(p, 3));
-  std::vector<std::thread> threads;
-  for (int l = 0; l < 2; ++l) {
-    threads.emplace_back([&, l] {
-      auto learner = part_ppo->make_rollout_learner(*models[l], p, 3);
-      ASSERT_TRUE(learner->set_gradient_sync(&group.member(l)));
-      core::Metrics m;
-      for (const auto& pr : parts) learner->learn(pr[static_cast<std::size_t>(l)], 1.0f, m);
-    });
-  }
-  for (auto& t : threads) t.join();
+  with_two_members(GetParam(), [&](int l, learner::GradientSync& sync) {
+    auto learner = part_ppo->make_rollout_learner(*models[l], p, 3);
+    ASSERT_TRUE(learner->set_gradient_sync(&sync));
+    core::Metrics m;
+    for (const auto& pr : parts) learner->learn(pr[static_cast<std::size_t>(l)], 1.0f, m);
+  });
   EXPECT_EQ(weights(*models[0]), weights(*models[1])) << "the learners' weights stay identical";
   expect_near(weights(*models[0]), weights(*whole_model), "two learners against one");
 }
 
-TEST(GradientSync, AnAlgorithmThatCannotSaysSo) {
+INSTANTIATE_TEST_SUITE_P(Groups, GradientSync, testing::Values("in_process", "dds"));
+
+TEST(GradientSyncAlgorithms, AnAlgorithmThatCannotSaysSo) {
   const auto a2c = algorithm("a2c", "{}");
   auto env = envs::make_vector_env("CartPole-v1", 1);
   const learner::Problem p = small_problem(*env);

@@ -1,0 +1,227 @@
+// The learner group's protocol over DDS (learner/node/learner_group.hpp), with its members on
+// participants of their own in this process: forming around learner 0, the joiner taking the
+// coordinator's state, exact combinations, a dead member dropped after the peer timeout and
+// its restart joining again, the coordinator's death handing over, a member with other
+// weights expelled, values of another length refused, and strangers' messages ignored.
+// (tests/learner/gradient_sync_test.cpp: the group's DQN and PPO updates equal one learner's.)
+#include "learner/node/learner_group.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <future>
+#include <optional>
+#include <thread>
+
+#include "core/dds/participant.hpp"
+
+using namespace ddsrl;
+using learner::GradientSync;
+using learner::LearnerGroup;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+const std::string kRun = "group-" + std::to_string(getpid());
+const int kDomain = 222 + static_cast<int>(getpid() % 6);  // domains no other test uses
+
+LearnerGroup::Options fast() {
+  LearnerGroup::Options o;
+  o.learners = 2;
+  o.peer_timeout = std::chrono::milliseconds(800);
+  o.listen = std::chrono::milliseconds(300);
+  o.alone_after = std::chrono::seconds(20);
+  o.heartbeat = std::chrono::milliseconds(50);
+  return o;
+}
+
+struct Member {
+  Member(std::uint32_t index, std::uint32_t incarnation, LearnerGroup::Options o = fast())
+      : participant({DDSRL_SOURCE_DIR "/deploy/qos/default.xml", kDomain, kRun, "learner-" + std::to_string(index)}),
+        group(participant, {kRun, "learner", index, incarnation}, o) {}
+  LearnerGroup::Phase advance() {
+    return group.advance([this] { return state; }, [this](const std::vector<std::uint8_t>& b) { adopted = b; });
+    }
+  double counter(const std::string& name) const {
+    core::Metrics m;
+    group.counters(m);
+    for (const auto& c : m) {
+      if (c.name == name) return c.value;
+    }
+    return NAN;
+  }
+  core::dds::Participant participant;
+  LearnerGroup group;
+  std::vector<std::uint8_t> state = {7, 7, 7};  // what it hands a joiner
+  std::optional<std::vector<std::uint8_t>> adopted;
+};
+
+// Advances every member (advance() never blocks) until each is a member of a group of `size`,
+// or 30 s pass.
+bool form(const std::vector<Member*>& members, int size) {
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (Clock::now() < deadline) {
+    bool all = true;
+    for (Member* m : members) {
+      all = m->advance() == LearnerGroup::Phase::kMember && m->group.members() == size && all;
+    }
+    if (all) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // polling a condition, with a deadline
+  }
+  return false;
+}
+
+// One combine() of each member at once (threads); their values after it.
+std::vector<std::vector<double>> together(const std::vector<Member*>& members, GradientSync::Op op,
+                                          std::vector<std::vector<double>> values) {
+  std::vector<std::future<void>> done;
+  for (std::size_t i = 0; i < members.size(); ++i) {
+    done.push_back(std::async(std::launch::async, [&, i] { members[i]->group.combine(op, values[i]); }));
+  }
+  for (auto& d : done) d.get();
+  return values;
+}
+
+TEST(LearnerGroup, FormsAroundLearnerZeroAndCombinesExactly) {
+  Member m1(1, 11), m0(0, 10);  // learner 1 first: it waits for learner 0's group
+  m0.state = {1, 2, 3, 4};
+  ASSERT_TRUE(form({&m0, &m1}, 2));
+  EXPECT_TRUE(m0.group.coordinator());
+  EXPECT_FALSE(m1.group.coordinator());
+  ASSERT_TRUE(m1.adopted.has_value()) << "the joiner took the coordinator's state";
+  EXPECT_EQ(*m1.adopted, m0.state);
+  EXPECT_FALSE(m0.adopted.has_value()) << "learner 0 formed the group with its own state";
+  EXPECT_EQ(m0.counter("group.joins_served"), 1);
+  for (int r = 0; r < 30; ++r) {
+    const double x = r * 0.25;
+    auto sum = together({&m0, &m1}, GradientSync::Op::kSum, {{1.0, x, -3.0}, {2.0, x, 0.5}});
+    EXPECT_EQ(sum[0], (std::vector<double>{3.0, 2 * x, -2.5}));
+    EXPECT_EQ(sum[1], sum[0]);
+    auto mean = together({&m0, &m1}, GradientSync::Op::kMean, {{1.0, x}, {2.0, -x}});
+    EXPECT_EQ(mean[0], (std::vector<double>{1.5, 0.0}));
+    EXPECT_EQ(mean[1], mean[0]);
+    auto max = together({&m0, &m1}, GradientSync::Op::kMax, {{-1.0, 5.0}, {-2.0, 7.0}});
+    EXPECT_EQ(max[0], (std::vector<double>{-1.0, 7.0}));
+    EXPECT_EQ(max[1], max[0]);
+  }
+  EXPECT_EQ(m0.group.round(), 90u);
+  EXPECT_EQ(m1.group.round(), 90u);
+  EXPECT_EQ(m0.counter("group.dropped"), 0);
+  EXPECT_EQ(m1.counter("group.dropped"), 0);
+}
+
+TEST(LearnerGroup, ADeadMemberIsDroppedAndItsRestartJoinsAgain) {
+  Member m0(0, 20);
+  auto m1 = std::make_unique<Member>(1, 21);
+  ASSERT_TRUE(form({&m0, m1.get()}, 2));
+  together({&m0, m1.get()}, GradientSync::Op::kSum, {{1.0}, {1.0}});
+  m1.reset();  // its process is gone
+  const auto start = Clock::now();
+  std::vector<double> v = {5.0};
+  m0.group.combine(GradientSync::Op::kSum, v);
+  EXPECT_EQ(v, std::vector<double>{5.0}) << "the round completes with the living member's values";
+  EXPECT_GE(Clock::now() - start, fast().peer_timeout);
+  EXPECT_EQ(m0.group.members(), 1);
+  EXPECT_EQ(m0.counter("group.dropped"), 1);
+  EXPECT_TRUE(m0.group.coordinator());
+  // Its restart (a new incarnation) joins with the group's state, at the group's round.
+  m0.state = {9, 9};
+  Member again(1, 22);
+  ASSERT_TRUE(form({&m0, &again}, 2));
+  ASSERT_TRUE(again.adopted.has_value());
+  EXPECT_EQ(*again.adopted, m0.state);
+  EXPECT_EQ(again.group.round(), m0.group.round());
+  auto sum = together({&m0, &again}, GradientSync::Op::kSum, {{1.0}, {2.0}});
+  EXPECT_EQ(sum[0], std::vector<double>{3.0});
+  EXPECT_EQ(sum[1], std::vector<double>{3.0});
+}
+
+TEST(LearnerGroup, TheCoordinatorsDeathHandsTheGroupToTheNext) {
+  auto m0 = std::make_unique<Member>(0, 30);
+  Member m1(1, 31);
+  ASSERT_TRUE(form({m0.get(), &m1}, 2));
+  together({m0.get(), &m1}, GradientSync::Op::kSum, {{1.0}, {1.0}});
+  EXPECT_FALSE(m1.group.coordinator());
+  m0.reset();
+  std::vector<double> v = {4.0};
+  m1.group.combine(GradientSync::Op::kMean, v);
+  EXPECT_EQ(v, std::vector<double>{4.0});
+  EXPECT_TRUE(m1.group.coordinator()) << "the lowest index alive publishes now";
+  EXPECT_EQ(m1.group.members(), 1);
+}
+
+TEST(LearnerGroup, AMemberWithOtherWeightsIsExpelled) {
+  Member m0(0, 40), m1(1, 41);
+  ASSERT_TRUE(form({&m0, &m1}, 2));
+  m0.group.begin_update(1111);
+  m1.group.begin_update(2222);  // its weights are not the group's
+  std::vector<double> a = {1.0}, b = {2.0};
+  auto other = std::async(std::launch::async, [&] { m1.group.combine(GradientSync::Op::kSum, b); });
+  m0.group.combine(GradientSync::Op::kSum, a);
+  EXPECT_THROW(other.get(), LearnerGroup::Expelled);
+  EXPECT_EQ(a, std::vector<double>{1.0}) << "the coordinator combines without it";
+  EXPECT_EQ(m0.group.members(), 1);
+  EXPECT_EQ(m0.counter("group.left_out"), 1);
+}
+
+TEST(LearnerGroup, ValuesOfAnotherLengthAreADefectNamed) {
+  Member m0(0, 50), m1(1, 51);
+  ASSERT_TRUE(form({&m0, &m1}, 2));
+  std::vector<double> a = {1.0, 2.0, 3.0}, b = {1.0, 2.0};
+  auto other = std::async(std::launch::async, [&] { m1.group.combine(GradientSync::Op::kSum, b); });
+  try {
+    m0.group.combine(GradientSync::Op::kSum, a);
+    ADD_FAILURE() << "combined 3 values with 2";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("learner 1 combined 2 values"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(other.get(), std::runtime_error);
+}
+
+TEST(LearnerGroup, StrangersAreIgnoredAndChangeNothing) {
+  Member m0(0, 60);
+  ASSERT_TRUE(form({&m0}, 1));
+  core::dds::Participant stranger({DDSRL_SOURCE_DIR "/deploy/qos/default.xml", kDomain, kRun, "stranger"});
+  auto w = stranger.writer<msg::Gradient>(core::dds::profile::kGroupWriter);
+  ASSERT_TRUE(w->wait_for_matched(1, Clock::now() + std::chrono::seconds(10)));
+  const auto forged = [&](const std::string& run, const std::string& role, std::uint32_t index, std::uint8_t op) {
+    msg::Gradient g;
+    g.run(run);
+    g.role(role);
+    g.index(index);
+    g.incarnation(1);
+    g.round(1);
+    g.members(0xffffffffu);
+    g.op(op);
+    g.values(std::vector<double>(1000, 1e300));
+    return g;
+  };
+  // Another run's, an actor's, an index beyond fleet.learners, an operation that does not
+  // exist, and this learner's own index.
+  for (const msg::Gradient& g : {forged("other", "learner", 1, 0), forged(kRun, "actor", 1, 0), forged(kRun, "learner", 9, 0),
+                                 forged(kRun, "learner", 1, 7), forged(kRun, "learner", 0, 0)}) {
+    ASSERT_TRUE(w->write(g, Clock::now() + std::chrono::seconds(2)));
+  }
+  const auto deadline = Clock::now() + std::chrono::seconds(10);
+  while (m0.counter("group.ignored") < 5 && Clock::now() < deadline) {
+    m0.advance();
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_EQ(m0.counter("group.ignored"), 5);
+  std::vector<double> v = {2.0};
+  m0.group.combine(GradientSync::Op::kSum, v);
+  EXPECT_EQ(v, std::vector<double>{2.0});
+  EXPECT_EQ(m0.group.members(), 1);
+}
+
+TEST(LearnerGroup, IndicesAndSizesOutOfRangeAreRefused) {
+  core::dds::Participant p({DDSRL_SOURCE_DIR "/deploy/qos/default.xml", kDomain, kRun, "refused"});
+  LearnerGroup::Options o = fast();
+  EXPECT_THROW(LearnerGroup(p, {kRun, "learner", 2, 1}, o), std::invalid_argument);
+  o.learners = 1;
+  EXPECT_THROW(LearnerGroup(p, {kRun, "learner", 0, 1}, o), std::invalid_argument);
+  o.learners = LearnerGroup::kMaxLearners + 1;
+  EXPECT_THROW(LearnerGroup(p, {kRun, "learner", 0, 1}, o), std::invalid_argument);
+}
+
+}  // namespace
