@@ -1,5 +1,6 @@
 #include "replay/service/replay_service.hpp"
 
+#include <array>
 #include <filesystem>
 #include <fstream>
 
@@ -30,10 +31,20 @@ constexpr auto kResync = std::chrono::seconds(5);
 // ReplayProgress goes out at least this often, so that an actor that missed the first one of a
 // restarted replay still learns where to resend from.
 constexpr auto kProgressEvery = std::chrono::milliseconds(500);
+// With several learners, a learner whose reply could not be written (its writer's history full:
+// a SIGKILLed learner's reader still matched) is not written to again for this long: each try
+// blocks the loop for the writer's max_blocking_time (100 ms in the shipped profiles), and the
+// other learners' replies wait meanwhile. One learner retries at every step, as it always did.
+constexpr auto kReplyRetryAfter = std::chrono::milliseconds(250);
 }  // namespace
 
 ReplayService::ReplayService(ReplayServiceOptions options)
     : options_(std::move(options)), ingest_(options_.n_step, options_.gamma) {
+  if (options_.learners < 1 || options_.learners > kMaxLearners) {
+    throw std::invalid_argument("replay learners " + std::to_string(options_.learners) + ": must be 1.." +
+                                std::to_string(kMaxLearners));
+  }
+  lanes_.resize(static_cast<std::size_t>(options_.learners));  // before restore(): it fills their queues
   if (options_.shards < 1 || options_.shards > core::kMaxReplayShards ||
       options_.id.index >= static_cast<std::uint32_t>(options_.shards)) {
     throw std::invalid_argument("replay shard " + std::to_string(options_.id.index) + " of " +
@@ -54,7 +65,12 @@ ReplayService::ReplayService(ReplayServiceOptions options)
   experience_ = participant_->reader<msg::Experience>(core::dds::profile::kExperienceReader, &signal_, shard);
   requests_ = participant_->reader<msg::SampleRequest>(core::dds::profile::kRequestReader, &signal_, shard);
   priorities_ = participant_->reader<msg::Priorities>(core::dds::profile::kRequestReader, &signal_, shard);
-  replies_ = participant_->writer<msg::SampleReply>(core::dds::profile::kReplyWriter);
+  // One learner: the replies' own topic, as before there were several. More: each its own.
+  for (std::size_t k = 0; k < lanes_.size(); ++k) {
+    lanes_[k].replies = participant_->writer<msg::SampleReply>(
+        core::dds::profile::kReplyWriter,
+        lanes_.size() == 1 ? core::dds::Subtopic{} : core::dds::Subtopic::learner(static_cast<int>(k)));
+  }
   progress_ = participant_->writer<msg::ReplayProgress>(core::dds::profile::kStatusWriter);
   core::log::info() << "participant and endpoints up";
 }
@@ -129,7 +145,8 @@ bool ReplayService::take_experience() {
   insert_pending();
   if (!pending_.empty()) return false;
   std::size_t room = kChunksPerStep;
-  if (options_.queue) room = std::min(room, options_.queue_capacity - std::min(options_.queue_capacity, queue_.size()));
+  // The queues of all learners together are bounded (one reader takes every actor's chunks).
+  if (options_.queue) room = std::min(room, options_.queue_capacity - std::min(options_.queue_capacity, queued()));
   if (room == 0) return false;
   // One take of up to `room` chunks: the reader's lock once, not once per chunk. Each chunk's
   // transitions go in before the next (what the rate limiter refuses waits in pending_: at
@@ -181,7 +198,8 @@ void ReplayService::accept(msg::Experience& c) {
   ++chunks_from_[c.index()];
   steps_ += c.reward().size();
   if (options_.queue) {
-    queue_.push_back(std::move(c));  // the caller's buffer is refilled by the next take
+    // The caller's buffer is refilled by the next take.
+    lanes_[lane_of_actor(c.index())].queue.push_back({arrivals_++, std::move(c)});
     return;
   }
   ready_.clear();
@@ -206,7 +224,25 @@ void ReplayService::insert_pending() {
   }
 }
 
-bool ReplayService::reply(const msg::SampleRequest& r, msg::SampleReply& out) {
+std::size_t ReplayService::lane_of_learner(std::uint32_t index) const {
+  return lanes_.size() == 1 ? 0 : static_cast<std::size_t>(index);  // admit() refused an index beyond
+}
+
+std::size_t ReplayService::lane_of_actor(std::uint32_t actor) const { return actor % lanes_.size(); }
+
+std::size_t ReplayService::queued() const {
+  std::size_t n = 0;
+  for (const Lane& lane : lanes_) n += lane.queue.size();
+  return n;
+}
+
+std::size_t ReplayService::waiting() const {
+  std::size_t n = 0;
+  for (const Lane& lane : lanes_) n += lane.waiting.size();
+  return n;
+}
+
+bool ReplayService::reply(Lane& lane, const msg::SampleRequest& r, msg::SampleReply& out) {
   core::dds::stamp(options_.id, out);
   out.request_id(r.request_id());
   out.learner_index(r.index());
@@ -214,16 +250,21 @@ bool ReplayService::reply(const msg::SampleRequest& r, msg::SampleReply& out) {
   out.table(r.table());
   out.obs_dim(static_cast<std::uint32_t>(options_.expect.obs_dim));
   out.action_dim(static_cast<std::uint32_t>(options_.expect.action_dim));
-  if (!replies_->write(out, Clock::now())) {
+  if (!lane.replies->write(out, Clock::now())) {
     ++reply_retries_;
+    ++lane.retries;
+    lane.retry_at = Clock::now() + kReplyRetryAfter;
     return false;
   }
   ++requests_served_;
+  ++lane.served;
   return true;
 }
 
 std::string ReplayService::request_problem(const msg::SampleRequest& r) const {
   if (r.run() != options_.expect.run) return "wrong_run";
+  // A learner the run does not have would have no reply topic (one learner: any index is it).
+  if (lanes_.size() > 1 && r.index() >= lanes_.size()) return "unknown_learner";
   if (r.batch_size() == 0 || r.batch_size() > kMaxBatch) return "bad_batch_size";
   if (r.table() == "queue") {
     if (!options_.queue) return "unknown_table";
@@ -247,77 +288,105 @@ void ReplayService::admit(msg::SampleRequest request) {
     ++rejected_["request_" + why];
     return;
   }
+  std::deque<msg::SampleRequest>& waiting_here = lanes_[lane_of_learner(request.index())].waiting;
   // A learner's restart supersedes what its earlier incarnation asked for.
-  const auto superseded = std::erase_if(waiting_, [&](const msg::SampleRequest& w) {
+  const auto superseded = std::erase_if(waiting_here, [&](const msg::SampleRequest& w) {
     return w.index() == request.index() && w.incarnation() != request.incarnation();
   });
   if (superseded > 0) rejected_["request_superseded"] += superseded;
   std::size_t mine = 0;
-  for (const msg::SampleRequest& w : waiting_) mine += w.index() == request.index();
-  if (mine >= kMaxWaitingPerLearner || waiting_.size() >= kMaxWaiting) {
+  for (const msg::SampleRequest& w : waiting_here) mine += w.index() == request.index();
+  if (mine >= kMaxWaitingPerLearner || waiting() >= kMaxWaiting) {
     ++rejected_["request_too_many_waiting"];
     return;
   }
-  waiting_.push_back(std::move(request));
+  waiting_here.push_back(std::move(request));
 }
 
 void ReplayService::serve_requests() {
+  // Each lane is held back by what is its own only; the others go on. One request of each lane
+  // in turn: the tables' rate limiters are shared, and no learner is first for good.
+  const std::size_t n = lanes_.size();
+  std::array<bool, kMaxLearners> open{};
+  std::size_t left = 0;
+  for (std::size_t k = 0; k < n; ++k) left += open[k] = lane_ready(lanes_[k]);
+  for (std::size_t k = next_lane_; left > 0; k = (k + 1) % n) {
+    if (open[k] && !serve_front(lanes_[k])) {
+      open[k] = false;
+      --left;
+    }
+  }
+  next_lane_ = (next_lane_ + 1) % n;
+}
+
+bool ReplayService::lane_ready(Lane& lane) {
   // A reply written before the learner's reader matched would be lost (volatile topic).
-  if (replies_->matched() == 0) return;
-  if (unsent_) {
-    if (!replies_->write(*unsent_, Clock::now())) {
+  if (lane.replies->matched() == 0) return false;
+  // A reply not written a moment ago: the others' turn until it may be tried again.
+  if (lanes_.size() > 1 && Clock::now() < lane.retry_at) return false;
+  if (lane.unsent) {
+    if (!lane.replies->write(*lane.unsent, Clock::now())) {
       ++reply_retries_;
-      return;
+      ++lane.retries;
+      lane.retry_at = Clock::now() + kReplyRetryAfter;
+      return false;
     }
     ++requests_served_;
-    unsent_.reset();
+    ++lane.served;
+    lane.unsent.reset();
   }
   // Requests of a learner that has since died (the launcher's Roster lists its restart) or
   // been taken over: its reply would go to a reader nobody reads, and for a queue take
   // chunks the living learner needs.
-  const auto superseded = std::erase_if(waiting_, [&](const msg::SampleRequest& w) {
+  const auto superseded = std::erase_if(lane.waiting, [&](const msg::SampleRequest& w) {
     return !loop_->gate().still_trusted(w.role(), w.index(), w.incarnation());
   });
   if (superseded > 0) rejected_["request_superseded"] += superseded;
-  while (!waiting_.empty()) {
-    msg::SampleRequest& r = waiting_.front();
-    if (r.table() == "queue" && options_.queue) {
-      if (queue_.empty()) return;  // long poll: answered when a chunk arrives
-      msg::SampleReply out;
-      while (!queue_.empty() && out.chunks().size() < r.batch_size()) {
-        out.chunks().push_back(std::move(queue_.front()));
-        queue_.pop_front();
-      }
-      out.table_size(static_cast<long long>(queue_.size()));
-      if (!reply(r, out)) {
-        // Not written: the chunks go back where they were, the request stays first in line.
-        for (auto c = out.chunks().rbegin(); c != out.chunks().rend(); ++c) queue_.push_front(std::move(*c));
-        return;
-      }
-      waiting_.pop_front();
-      continue;
-    }
-    Table* table = nullptr;
-    for (auto& t : tables_) {
-      if (t->options().name == r.table()) table = t.get();
-    }
-    if (table == nullptr) {
-      ++rejected_["unknown_table"];
-      waiting_.pop_front();
-      continue;
-    }
-    sampled_.clear();
-    if (!table->try_sample(r.batch_size(), sampled_)) return;  // the rate limiter says wait
+  return true;
+}
+
+bool ReplayService::serve_front(Lane& lane) {
+  if (lane.waiting.empty()) return false;
+  msg::SampleRequest& r = lane.waiting.front();
+  if (r.table() == "queue" && options_.queue) {
+    if (lane.queue.empty()) return false;  // long poll: answered when a chunk of its actors arrives
     msg::SampleReply out;
-    wire::to_reply(sampled_, options_.expect.obs_dim, options_.expect.action_dim, out);
-    out.table_size(static_cast<long long>(table->size()));
-    const bool sent = reply(r, out);
-    waiting_.pop_front();
-    if (!sent) {
-      unsent_ = std::move(out);
-      return;
+    std::vector<std::uint64_t> arrivals;
+    while (!lane.queue.empty() && out.chunks().size() < r.batch_size()) {
+      arrivals.push_back(lane.queue.front().arrival);
+      out.chunks().push_back(std::move(lane.queue.front().chunk));
+      lane.queue.pop_front();
     }
+    out.table_size(static_cast<long long>(lane.queue.size()));  // what is left for this learner
+    if (!reply(lane, r, out)) {
+      // Not written: the chunks go back where they were, the request stays first in line.
+      for (std::size_t j = out.chunks().size(); j-- > 0;) lane.queue.push_front({arrivals[j], std::move(out.chunks()[j])});
+      return false;
+    }
+    lane.waiting.pop_front();
+    return true;
   }
+  Table* table = nullptr;
+  for (auto& t : tables_) {
+    if (t->options().name == r.table()) table = t.get();
+  }
+  if (table == nullptr) {
+    ++rejected_["unknown_table"];
+    lane.waiting.pop_front();
+    return true;
+  }
+  sampled_.clear();
+  if (!table->try_sample(r.batch_size(), sampled_)) return false;  // the rate limiter says wait
+  msg::SampleReply out;
+  wire::to_reply(sampled_, options_.expect.obs_dim, options_.expect.action_dim, out);
+  out.table_size(static_cast<long long>(table->size()));
+  const bool sent = reply(lane, r, out);
+  lane.waiting.pop_front();
+  if (!sent) {
+    lane.unsent = std::move(out);
+    return false;
+  }
+  return true;
 }
 
 void ReplayService::apply_priorities(const msg::Priorities& p) {
@@ -363,7 +432,7 @@ core::Metrics ReplayService::counters() const {
   add("steps", static_cast<double>(steps_));
   add("requests_served", static_cast<double>(requests_served_));
   add("reply_retries", static_cast<double>(reply_retries_));
-  add("requests_waiting", static_cast<double>(waiting_.size()));
+  add("requests_waiting", static_cast<double>(waiting()));
   add("stream_breaks", static_cast<double>(ingest_.stream_breaks()));
   // Send to take of the last chunks (the writers' source timestamps: the same host, or hosts
   // whose clocks are synced).
@@ -405,7 +474,21 @@ core::Metrics ReplayService::counters() const {
     rejected += n;
   }
   add("rejected", static_cast<double>(rejected));
-  std::size_t size = queue_.size();
+  // Per learner of several (one learner's are the totals): what was served, what waits, whether
+  // its reader is matched (0: its requests wait for it), its queue. Not summed with an earlier
+  // incarnation's, unlike requests_served.
+  if (lanes_.size() > 1) {
+    for (std::size_t k = 0; k < lanes_.size(); ++k) {
+      const Lane& lane = lanes_[k];
+      const std::string at = "learner." + std::to_string(k) + ".";
+      add(at + "requests_served", static_cast<double>(lane.served));
+      add(at + "requests_waiting", static_cast<double>(lane.waiting.size()));
+      add(at + "reply_retries", static_cast<double>(lane.retries));
+      add(at + "matched", static_cast<double>(lane.replies ? lane.replies->matched() : 0));
+      if (options_.queue) add(at + "queue", static_cast<double>(lane.queue.size()));
+    }
+  }
+  std::size_t size = queued();
   for (const auto& t : tables_) {
     size = std::max(size, t->size());
     add("table_" + t->options().name + ".size", static_cast<double>(t->size()));

@@ -9,10 +9,13 @@
 //   ingest     ExperienceIngest::save (the n-step streams)
 //   pending    u64 tables the front transition is already in, u64 count, per transition
 //              floats obs, floats action, f32 reward, floats next_obs, f32 discount
-//   queue      u64 count, per on-policy chunk its Experience fields in IDL order
+//   queue      u64 count, per on-policy chunk its Experience fields in IDL order, in the order
+//              the chunks arrived over every learner's queue; a restore routes each to learner
+//              (actor index % learners)'s queue, so a snapshot restores under any `learners`
 //   table.<name>  Table::save, one per table
 // and is restored only whole: a snapshot of another run, shape or table configuration is
 // refused (and the previous one tried), never half applied.
+#include <algorithm>
 #include <thread>
 
 #include "core/dds/wire.hpp"
@@ -124,7 +127,7 @@ struct ReplayService::Restored {
   std::unique_ptr<ExperienceIngest> ingest;
   std::size_t pending_table = 0;
   std::deque<Transition> pending;
-  std::deque<msg::Experience> queue;
+  std::vector<msg::Experience> queue;  // in arrival order
   std::vector<std::unique_ptr<Table>> tables;
 };
 
@@ -156,8 +159,14 @@ std::vector<std::uint8_t> ReplayService::encode() const {
   p.u64(pending_.size());
   for (const Transition& t : pending_) write_transition(p, t);
   core::io::Writer& q = file.section("queue");
-  q.u64(queue_.size());
-  for (const msg::Experience& c : queue_) write_chunk(q, c);
+  // Every learner's queue in one list, as the chunks arrived (one learner's queue is that order).
+  std::vector<const Queued*> queued_chunks;
+  for (const Lane& lane : lanes_) {
+    for (const Queued& c : lane.queue) queued_chunks.push_back(&c);
+  }
+  std::sort(queued_chunks.begin(), queued_chunks.end(), [](const Queued* a, const Queued* b) { return a->arrival < b->arrival; });
+  q.u64(queued_chunks.size());
+  for (const Queued* c : queued_chunks) write_chunk(q, c->chunk);
   for (const auto& t : tables_) t->save(file.section("table." + t->options().name));
   return file.finish();
 }
@@ -262,7 +271,10 @@ bool ReplayService::restore() {
   ingest_ = std::move(*r.ingest);
   pending_table_ = r.pending_table;
   pending_ = std::move(r.pending);
-  queue_ = std::move(r.queue);
+  // Each chunk to its actor's learner, whatever `learners` the snapshot's replay had.
+  arrivals_ = 0;
+  for (Lane& lane : lanes_) lane.queue.clear();
+  for (msg::Experience& c : r.queue) lanes_[lane_of_actor(c.index())].queue.push_back({arrivals_++, std::move(c)});
   tables_ = std::move(r.tables);
   // On disk: this snapshot and perhaps an older one, whose positions are not known here. No
   // durable positions until this incarnation has written a snapshot of its own (then this one's:
@@ -280,7 +292,7 @@ bool ReplayService::restore() {
   std::string sizes;
   for (const auto& t : tables_) sizes += ", table " + t->options().name + " " + std::to_string(t->size()) + " items";
   core::log::info() << "restored " << loaded->path.string() << " in " << restore_ms_ << " ms: " << chunks_ << " chunks, "
-                    << steps_ << " env steps" << sizes << ", " << pending_.size() << " pending, " << queue_.size()
+                    << steps_ << " env steps" << sizes << ", " << pending_.size() << " pending, " << queued()
                     << " queued chunks";
   return true;
 }
@@ -335,7 +347,7 @@ void ReplayService::collect_write(bool wait) {
 }
 
 std::uint64_t ReplayService::items() const {
-  std::uint64_t n = queue_.size();
+  std::uint64_t n = queued();
   for (const auto& t : tables_) n = std::max<std::uint64_t>(n, t->size());
   return n;
 }
