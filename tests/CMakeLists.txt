@@ -316,6 +316,12 @@ target_compile_definitions(sharded_learner_test PRIVATE DDSRL_SOURCE_DIR="${PROJ
                            DDSRL_BINARY="$<TARGET_FILE:ddsrl>")
 add_dependencies(sharded_learner_test ddsrl)
 
+# A replay service in the test process serving two data-parallel learners (fleet.learners):
+# replies on each learner's own topic, on-policy rollouts by actor, snapshots across learner
+# counts. Domains 207-211.
+ddsrl_test(replay_learners_test SOURCES fleet/replay_learners_test.cpp LIBS ddsrl_replay_service)
+target_compile_definitions(replay_learners_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # ddsrl report's parts, ddsrl top's model and screen, the run folder and progress line.
 ddsrl_test(report_test SOURCES report/report_test.cpp LIBS ddsrl_report)
 ddsrl_test(fleet_view_test SOURCES monitor/fleet_view_test.cpp LIBS ddsrl_monitor)
