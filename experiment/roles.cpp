@@ -39,6 +39,7 @@ replay::ReplayServiceOptions replay_options(const RunConfig& c, const FleetArgs&
   o.snapshot_dir = a.snapshot_dir;
   o.snapshot_seconds = c.fleet.snapshot_seconds;
   o.shards = c.fleet.replay_shards;
+  o.learners = c.fleet.learners;
   o.expect.run = a.run;
   o.expect.obs_dim = p.network.obs_dim;
   o.expect.action_dim = p.network.discrete ? 1 : p.network.action_dim;

@@ -25,8 +25,10 @@ void Supervisor::start(const std::string& role, std::uint32_t index) {
   auto p = std::make_unique<Proc>();
   p->role = role;
   p->index = index;
-  p->log = (std::filesystem::path(run_dir_) / (role + (role == "actor" ? "-" + std::to_string(index) : "") + ".log"))
-               .string();
+  // actor-I.log; replay.log and learner.log for the first (or only) replay shard and learner,
+  // replay-R.log and learner-K.log for the others.
+  const bool numbered = role == "actor" || index > 0;
+  p->log = (std::filesystem::path(run_dir_) / (role + (numbered ? "-" + std::to_string(index) : "") + ".log")).string();
   p->incarnation = first_incarnation_;
   spawn(*p);
   procs_.push_back(std::move(p));

@@ -38,7 +38,7 @@ DqnStats Dqn::update(const core::TransitionBatch& batch, float progress, std::ve
     weight_[j] = std::pow(static_cast<double>(batch.table_size) * batch.probabilities[j], -beta);
     max_w = std::max(max_w, weight_[j]);
   }
-  if (sync_ != nullptr) max_w = sync_->max(max_w);  // of the whole batch
+  if (sync_ != nullptr && c.prioritized) max_w = sync_->max(max_w);  // of the whole batch
   for (double& w : weight_) w /= max_w;
 
   core::QNetwork::q_values(q_, dueling_, batch.obs, cache_, q_now_);
@@ -234,6 +234,7 @@ std::unique_ptr<Algorithm> configure_dqn(core::ConfigNode& q) {
   }
   r.gamma = l.gamma;
   r.batch_size = l.batch_size;
+  l.prioritized = r.sampler == "prioritized";
   return std::make_unique<DqnAlgorithm>(std::move(s));
 }
 

@@ -38,6 +38,9 @@ struct DqnConfig {
   float tau = 1.0f;                // 1: copy; < 1: Polyak averaging at every update interval
   float max_grad_norm = 10.0f;
   float per_beta_start = 0.4f;     // importance-weight exponent, annealed to 1 over training
+  // The sampler draws in proportion to priorities (importance weights differ). Uniform draws
+  // weigh every transition 1: data-parallel learners need not combine the largest weight.
+  bool prioritized = false;
   float priority_epsilon = 1e-6f;  // added to |TD error| for new priorities
   float adam_eps = 1e-8f;
 };

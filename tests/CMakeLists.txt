@@ -197,6 +197,13 @@ ddsrl_pytest(fleet_shards_ppo fleet/test_shards.py "test_sharded_ppo" 330 DOMAIN
 ddsrl_pytest(fleet_shards_sigkill fleet/test_shards.py "test_shard_sigkill" 330 DOMAIN 167)
 ddsrl_pytest(fleet_shards_refused fleet/test_shards.py "test_too_many_shards" 120 DOMAIN 168)
 
+# Data-parallel learners (tests/fleet/test_learners.py, fleet.learners): 2 learners of one model.
+ddsrl_pytest(fleet_learners_dqn fleet/test_learners.py "test_learners_dqn" 330 DOMAIN 170)
+ddsrl_pytest(fleet_learners_ppo fleet/test_learners.py "test_learners_ppo" 330 DOMAIN 171)
+ddsrl_pytest(fleet_learner_killed fleet/test_learners.py "test_learner_killed" 360 DOMAIN 172)
+ddsrl_pytest(fleet_learner_stalled fleet/test_learners.py "test_learner_stalled" 360 DOMAIN 174)
+ddsrl_pytest(fleet_learners_refused fleet/test_learners.py "test_learners_refused" 120 DOMAIN 173)
+
 # A fleet across three network namespaces over UDP, and the same through a lossy transport.
 ddsrl_pytest(fleet_netns fleet/test_netns.py "test_netns_fleet" 500 DOMAIN 116)
 ddsrl_pytest(fleet_netns_lossy fleet/test_netns.py "test_netns_lossy_fleet" 500 DOMAIN 123)

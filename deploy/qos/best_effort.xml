@@ -31,6 +31,9 @@
           <address>127.0.0.1</address>
         </interfaceWhiteList>
         <maxInitialPeersRange>64</maxInitialPeersRange>
+        <!-- 4 MiB socket buffers (capped by net.core.[rw]mem_max): see default.xml. -->
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
 
@@ -163,11 +166,15 @@
         <reliability><kind>RELIABLE</kind>
           <max_blocking_time><nanosec>100000000</nanosec></max_blocking_time></reliability>
       </qos>
+      <!-- A lost fragment of a gradient (over UDP, a few hundred KB in 64 KB fragments) stalls
+           both members until it is repaired: a heartbeat every 5 ms asks for the repair soon. -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>5000000</nanosec></heartbeatPeriod></times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="ddsrl.group.reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
       <qos><reliability><kind>RELIABLE</kind></reliability></qos>
+      <times><heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay></times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 

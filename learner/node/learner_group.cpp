@@ -1,6 +1,7 @@
 #include "learner/node/learner_group.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <limits>
 
@@ -65,7 +66,14 @@ void LearnerGroup::send(std::uint8_t op, std::span<const double> values) {
   g.members(phase_ == Phase::kMember ? mask() : 0);
   g.op(op);
   g.weights_hash(fingerprint_);
-  g.values().assign(values.begin(), values.end());
+  // Exactly a float each (a gradient's are): half the bytes, nothing lost.
+  const bool single = std::all_of(values.begin(), values.end(),
+                                  [](double v) { return static_cast<double>(static_cast<float>(v)) == v || std::isnan(v); });
+  if (single) {
+    g.floats().assign(values.begin(), values.end());
+  } else {
+    g.values().assign(values.begin(), values.end());
+  }
   // KEEP_LAST: never blocks on a dead peer's reader (deploy/qos, ddsrl.group.writer).
   gradients_->write(g, Clock::now() + std::chrono::seconds(1));
   if (op != kHello) {
@@ -310,8 +318,9 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
         left_out.push_back(index);
         continue;
       }
-      if (g->op() != static_cast<std::uint8_t>(op) || g->values().size() != values.size()) {
-        throw std::runtime_error("learner " + std::to_string(index) + " combined " + std::to_string(g->values().size()) +
+      const std::size_t n = g->floats().size() + g->values().size();
+      if (g->op() != static_cast<std::uint8_t>(op) || n != values.size() || (!g->floats().empty() && !g->values().empty())) {
+        throw std::runtime_error("learner " + std::to_string(index) + " combined " + std::to_string(n) +
                                  " values with operation " + std::to_string(g->op()) + " in round " +
                                  std::to_string(round_) + ", this learner " + std::to_string(values.size()) +
                                  " with operation " + std::to_string(static_cast<int>(op)) +
@@ -319,11 +328,14 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
       }
       part = g->values();
     }
-    for (std::size_t i = 0; i < part.size(); ++i) {
+    const msg::Gradient* g = index == self_.index ? nullptr : message(index);
+    const bool single = g != nullptr && !g->floats().empty();
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      const double v = single ? static_cast<double>(g->floats()[i]) : part[i];
       if (parts == 0) {
-        result_[i] = part[i];
+        result_[i] = v;
       } else {
-        result_[i] = op == Op::kMax ? std::max(result_[i], part[i]) : result_[i] + part[i];
+        result_[i] = op == Op::kMax ? std::max(result_[i], v) : result_[i] + v;
       }
     }
     ++parts;

@@ -1,0 +1,176 @@
+"""Data-parallel learners (`fleet.learners`, learner/node/learner_group.hpp): L learner processes
+train one model, each on its own part of every batch, their gradients combined over DDS at every
+update, the lowest-index learner publishing.
+
+  test_learners_dqn     CartPole DQN, 4 actors, 2 learners: reaches 475; learner 1 joined with
+                        learner 0's state; both made the same updates (one group, the same
+                        rounds, nobody dropped or left out); the replay answered each learner on
+                        its own topic; only learner 0 published
+  test_learners_ppo     CartPole PPO, 2 learners: reaches 475; learner k trained on the rollouts
+                        of actors k and k + 2 (its own queue at the replay)
+  test_learner_killed   the coordinator (learner 0) of two DQN learners SIGKILLed mid-run: its
+                        restart joins again with the group's state, versions keep rising, 475
+  test_learner_stalled  the coordinator SIGSTOPped: learner 1 drops it after the peer timeout,
+                        takes over and publishes versions past it; the launcher kills the stalled
+                        process, whose restart joins; 475
+  test_learners_refused a2c, a batch or minibatch that does not split, actors that do not split,
+                        learners with replay shards: refused before anything starts, naming the keys
+
+Each test has its own domain and partition (tests/fleet/conftest.py) and waits on conditions
+with deadlines. By hand:
+  /usr/bin/python3 -m pytest tests/fleet/test_learners.py --ddsrl build/ddsrl
+"""
+import csv
+import json
+import os
+import signal
+import subprocess
+
+import pytest
+
+
+def check_group(f, learners=2):
+    """Every learner ran as a member of one group with nobody dropped or left out; their counters."""
+    out = []
+    for k in range(learners):
+        key = f"learner-{k}"
+        assert key in f.processes, f"{key} ran: {sorted(f.processes)}"
+        c = f.processes[key]["counters"]
+        g = c.get("group", {})
+        assert g.get("members") == learners, f"{key} ended in a group of {learners}: {g}"
+        assert g.get("left_out", 1) == 0, f"{key}: no member's weights ever differed: {g}"
+        assert c.get("updates", 0) > 0, f"{key} trained: {c}"
+        out.append(c)
+    # One group: the members combined at the same rounds (they stop at slightly different points).
+    rounds = [c["group"]["round"] for c in out]
+    assert max(rounds) - min(rounds) <= 0.05 * max(rounds) + 20, f"the members' rounds {rounds}"
+    assert f"learner-{learners}" not in f.processes, "no learner beyond the configured ones"
+    return out
+
+
+def learn_with_learners(launch, name, config, *extra):
+    f = launch(name, config, "--actors", "4", "--set", "fleet.learners=2", *extra)
+    code = f.finish(240)
+    print(json.dumps(f.summary))
+    assert code == 0 and f.summary.get("target_reached") is True, \
+        f"the fleet of 2 learners reaches 475 (exit {code}: {f.summary.get('reason')}, eval {f.summary.get('eval_mean')})"
+    return f
+
+
+def logs(f, name):
+    return open(os.path.join(f.dir, name)).read()
+
+
+@pytest.mark.timeout(300)
+def test_learners_dqn(launch):
+    f = learn_with_learners(launch, "learners-dqn", "cartpole_dqn.yaml")
+    l0, l1 = check_group(f)
+    assert l0["group"]["dropped"] == 0 and l1["group"]["dropped"] == 0, (l0["group"], l1["group"])
+    assert l0["group"]["joins_served"] == 1, "learner 0 formed the group and let learner 1 in"
+    assert "joined the group of 2 learners" in logs(f, "learner-1.log")
+    assert "forms one" in logs(f, "learner.log")
+    replay = f.processes["replay-0"]["counters"]
+    per = replay.get("learner", {})
+    for k in ("0", "1"):
+        assert per.get(k, {}).get("requests_served", 0) > 100, f"the replay answered learner {k} on its own topic: {per}"
+    assert replay.get("rejected_request_unknown_learner", 0) == 0, replay
+    # Each drew half of every batch: the replay's samples are the group's updates x the whole batch.
+    updates = l0["updates"]
+    samples = replay["table_replay"]["samples"]
+    assert abs(samples - 64 * updates) <= 64 * (updates * 0.05 + 50), \
+        f"{samples} samples for {updates} updates of 2 x 32 transitions"
+
+
+@pytest.mark.timeout(300)
+def test_learners_ppo(launch):
+    f = learn_with_learners(launch, "learners-ppo", "cartpole_ppo.yaml")
+    l0, l1 = check_group(f)
+    replay = f.processes["replay-0"]["counters"]
+    per = replay.get("learner", {})
+    served = [per.get(k, {}).get("requests_served", 0) for k in ("0", "1")]
+    # Every update takes one rollout of each of its 2 actors: both learners as many.
+    assert min(served) > 0 and abs(served[0] - served[1]) <= 8, f"each learner was served its own actors' rollouts: {per}"
+    assert l0["consumed_steps"] / l0["updates"] == l1["consumed_steps"] / l1["updates"], \
+        "the group's schedules ran alike (each update counts the whole group's rollouts)"
+
+
+def versions_rose(f):
+    with open(os.path.join(f.dir, "metrics.csv")) as m:
+        versions = [float(r["policy_version"]) for r in csv.DictReader(m) if r.get("policy_version") not in ("", None)]
+    return versions and all(b >= a for a, b in zip(versions, versions[1:]))
+
+
+def learner_pid(f, k):
+    pids = [p for p in f.pids((b"learner",)) if f"--index\x00{k}\x00".encode() in open(f"/proc/{p}/cmdline", "rb").read()]
+    assert len(pids) == 1, f"one process of learner {k}: {pids}"
+    return pids[0]
+
+
+def long_dqn_group(launch, name, wait_for):
+    f = launch(name, "cartpole_dqn.yaml", "--actors", "4", "--set", "fleet.learners=2",
+               "--set", "eval.after=40000", "--set", "eval.every=10000", "--set", "eval.episodes=10",
+               "--set", "stop.env_steps=300000")
+    f.wait_ready()
+
+    def learner(k):
+        return f.status().get(f"learner-{k}", {}).get("counters", {})
+
+    wait_for(lambda: learner(0).get("updates", 0) >= 2000 and learner(1).get("group", {}).get("members") == 2, 120,
+             "the group of 2 learners to make 2000 updates")
+    return f, learner
+
+
+def finish_after_loss(f):
+    code = f.finish(300)
+    print(json.dumps(f.summary))
+    assert f.summary.get("restarts", {}).get("learner") == 1, f"one learner restart: {f.summary.get('restarts')}"
+    assert code == 0 and f.summary.get("target_reached") is True, \
+        f"the run reaches 475 after losing a learner (exit {code}: {f.summary.get('reason')})"
+    assert "joined the group of" in logs(f, "learner.log"), "the restarted learner 0 joined with the group's state"
+    check_group(f)
+    assert versions_rose(f), "versions keep rising across the loss"
+
+
+@pytest.mark.timeout(330)
+def test_learner_killed(launch, wait_for):
+    # Its restart (a second later) says hello before the peer timeout: learner 1 lets the new
+    # life in at once, in place of the dead one.
+    f, learner = long_dqn_group(launch, "learner-kill", wait_for)
+    os.kill(learner_pid(f, 0), signal.SIGKILL)
+    wait_for(lambda: "joined the group of" in logs(f, "learner.log"), 60, "the restarted learner 0 to join the group")
+    finish_after_loss(f)
+    assert f.processes["learner-1"]["counters"]["group"]["dropped"] >= 1, "learner 1 dropped the dead life"
+
+
+@pytest.mark.timeout(330)
+def test_learner_stalled(launch, wait_for):
+    # Learner 0 (the coordinator) stops answering: after the peer timeout learner 1 drops it,
+    # coordinates and publishes; the launcher kills the stalled process and its restart joins.
+    f, learner = long_dqn_group(launch, "learner-stall", wait_for)
+    os.kill(learner_pid(f, 0), signal.SIGSTOP)
+    wait_for(lambda: learner(1).get("group", {}).get("coordinator") == 1, 60, "learner 1 to take over")
+    taken_over_at = learner(1).get("version", 0)
+    wait_for(lambda: f.status().get("learner-1", {}).get("policy_version", 0) > taken_over_at + 20, 60,
+             "learner 1 to publish versions past the takeover")
+    wait_for(lambda: "joined the group of" in logs(f, "learner.log"), 90, "the stalled learner's restart to join")
+    finish_after_loss(f)
+    assert "coordinating the group of learners" in logs(f, "learner-1.log")
+    assert f.summary.get("stalls", 0) >= 1, f"the launcher killed the stalled learner: {f.summary.get('stalls')}"
+
+
+@pytest.mark.parametrize("config,settings,message", [
+    ("cartpole_a2c.yaml", ["fleet.learners=2"], "fleet.learners 2 with algorithm a2c"),
+    ("cartpole_dqn.yaml", ["fleet.learners=3"], "dqn.batch_size 64 is not a multiple of fleet.learners 3"),
+    ("cartpole_ppo.yaml", ["fleet.learners=2", "ppo.minibatch_size=255"], "ppo.minibatch_size 255 is not a multiple"),
+    ("cartpole_ppo.yaml", ["fleet.learners=4", "fleet.actors=6"], "fleet.actors 6 is not a multiple of fleet.learners 4"),
+    ("cartpole_dqn.yaml", ["fleet.learners=2", "fleet.replay_shards=2"], "not supported yet"),
+    ("cartpole_dqn.yaml", ["fleet.learners=9"], "learners"),
+], ids=["a2c", "batch", "minibatch", "actors", "shards", "too_many"])
+def test_learners_refused(ddsrl, configs, tmp_path, domain, config, settings, message):
+    sets = [a for s in settings for a in ("--set", s)]
+    out = subprocess.run([ddsrl, "launch", os.path.join(configs, config), *sets,
+                          "--run-dir", str(tmp_path / "r"), "--domain", str(domain)],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode != 0, "refused"
+    assert message in out.stderr, out.stderr
+    assert not os.path.exists(tmp_path / "r" / "learner.log"), "nothing started"
