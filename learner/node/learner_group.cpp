@@ -92,6 +92,17 @@ bool LearnerGroup::take() {
       ++ignored_;
       return;
     }
+    if (g.members() != 0 && phase_ == Phase::kMember) {
+      // Another life of one of our members coordinating a group without us (it restarted and
+      // heard none): two groups, two publishers. The one around the lower index goes on; a
+      // member of the other leaves, and its restart joins the first.
+      const auto member = view_.find(g.index());
+      if (member != view_.end() && member->second != 0 && member->second != g.incarnation() &&
+          !(g.members() & bit(self_.index)) && g.index() <= coordinator_index()) {
+        throw Expelled("learner " + std::to_string(g.index()) + " (incarnation " + std::to_string(g.incarnation()) +
+                       ") coordinates a group without this learner; this one leaves it to join that group");
+      }
+    }
     if (g.members() != 0) {
       heard_group = true;
       if (phase_ != Phase::kMember) {
@@ -247,9 +258,15 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
   send(static_cast<std::uint8_t>(op), values);
   const auto start = Clock::now();
   auto last_sent = start;
+  // A member's part of this round: of the life we know (another life of that index is no
+  // member; a member just listed by the coordinator is known by its first part).
   const auto message = [&](std::uint32_t index) -> const msg::Gradient* {
     const auto it = inbox_.find({round_, index});
-    return it == inbox_.end() ? nullptr : &it->second;
+    if (it == inbox_.end()) return nullptr;
+    const auto member = view_.find(index);
+    if (member == view_.end()) return nullptr;
+    if (member->second == 0) member->second = it->second.incarnation();
+    return member->second == it->second.incarnation() ? &it->second : nullptr;
   };
   for (;;) {
     take();
@@ -273,11 +290,8 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
       }
     }
     std::vector<std::uint32_t> missing;
-    for (auto& [index, incarnation] : view_) {
-      if (index == self_.index) continue;
-      const msg::Gradient* g = message(index);
-      if (g != nullptr && incarnation == 0) incarnation = g->incarnation();  // first heard since it joined
-      if (g == nullptr || g->incarnation() != incarnation) missing.push_back(index);
+    for (const auto& [index, incarnation] : view_) {
+      if (index != self_.index && message(index) == nullptr) missing.push_back(index);
     }
     if (missing.empty() && coordinator_index() == c) break;
     if (missing.empty()) continue;  // a new coordinator: read its list first

@@ -19,7 +19,9 @@
 //     two updates, with its whole learner state (LearnerState: learner/learner_snapshot's
 //     encoding), and the joiner continues from it at the coordinator's round. Learner 0 forms
 //     a group of its own when it hears none within `listen`; any other learner only after
-//     `alone_after`, so a fresh fleet starts as one group around learner 0.
+//     `alone_after`, so a fresh fleet starts as one group around learner 0. Should a restarted
+//     member form a group of its own all the same (it heard none), the members of the group
+//     around the higher index leave it (Expelled) and join the other.
 // So a group loses a member at most `peer_timeout` of training when a learner dies, and the
 // launcher's restart of it joins again with the group's weights.
 //
@@ -60,7 +62,11 @@ class LearnerGroup final : public GradientSync {
   struct Options {
     int learners = 2;  // L: learner indices 0 .. L - 1 may be members
     Clock::duration peer_timeout = std::chrono::seconds(5);
-    Clock::duration listen = std::chrono::milliseconds(1500);  // learner 0 forms a group after this
+    // Learner 0 forms a group of its own after hearing none for this long; a restarted one
+    // (its node restored a snapshot) listens longer, for the running group it was one of is
+    // found only once discovery has matched it anew (Fast DDS's endpoint discovery can take a
+    // heartbeat period, 3 s, to repair a lost announcement).
+    Clock::duration listen = std::chrono::milliseconds(1500);
     Clock::duration alone_after = std::chrono::seconds(20);    // any other learner, after this
     Clock::duration heartbeat = std::chrono::milliseconds(250);
   };

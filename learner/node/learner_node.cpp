@@ -75,6 +75,7 @@ LearnerNode::LearnerNode(LearnerNodeOptions options)
     LearnerGroup::Options g;
     g.learners = options_.learners;
     g.peer_timeout = options_.group_peer_timeout;
+    if (restored) g.listen = std::chrono::seconds(8);  // a restart: its group is likely running
     group_ = std::make_unique<LearnerGroup>(*participant_, options_.id, g);
     attach_group();
   }

@@ -108,7 +108,7 @@ def learner_pid(f, k):
 
 def long_dqn_group(launch, name, wait_for):
     f = launch(name, "cartpole_dqn.yaml", "--actors", "4", "--set", "fleet.learners=2",
-               "--set", "eval.after=40000", "--set", "eval.every=10000", "--set", "eval.episodes=10",
+               "--set", "eval.after=20000", "--set", "eval.every=5000", "--set", "eval.episodes=10",
                "--set", "stop.env_steps=300000")
     f.wait_ready()
 
