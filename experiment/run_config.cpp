@@ -85,9 +85,6 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
       throw core::ConfigError(c.path + ": fleet.learners " + std::to_string(fc.learners) + " with algorithm " +
                               c.algorithm_name + ": " + why);
     }
-    if (fc.replay_shards > 1) {
-      throw core::ConfigError(c.path + ": fleet.learners > 1 with fleet.replay_shards > 1 is not supported yet (one of them must be 1)");
-    }
     // Learner k trains on the rollouts of actors k, k + L, ...: every learner as many.
     if (rollouts && fc.actors % fc.learners != 0) {
       throw core::ConfigError(c.path + ": fleet.actors " + std::to_string(fc.actors) + " is not a multiple of fleet.learners " +

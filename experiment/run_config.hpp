@@ -44,7 +44,7 @@ struct FleetConfig {
   // draws 1/learners of every batch (dqn) or takes the rollouts of actors i with
   // i mod learners == its index and 1/learners of every minibatch (ppo); gradients are
   // averaged at every update, the lowest-index living learner publishes. dqn and ppo only; at
-  // most 8; not yet with replay_shards > 1.
+  // most 8; with replay shards, each learner draws its part of every batch from every shard.
   int learners = 1;
 
   int actor_envs(int envs) const { return envs_per_actor > 0 ? envs_per_actor : std::max(1, envs / actors); }

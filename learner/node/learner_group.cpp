@@ -96,11 +96,14 @@ bool LearnerGroup::take() {
       // Another life of one of our members coordinating a group without us (it restarted and
       // heard none): two groups, two publishers. The one around the lower index goes on; a
       // member of the other leaves, and its restart joins the first.
+      // Likewise a learner this one dropped (or never knew) that goes on in a group of its own
+      // (each timed the other out): two groups again.
       const auto member = view_.find(g.index());
-      if (member != view_.end() && member->second != 0 && member->second != g.incarnation() &&
-          !(g.members() & bit(self_.index)) && g.index() <= coordinator_index()) {
+      const bool other_life = member != view_.end() && member->second != 0 && member->second != g.incarnation();
+      const bool stranger = member == view_.end();
+      if ((other_life || stranger) && !(g.members() & bit(self_.index)) && g.index() <= coordinator_index()) {
         throw Expelled("learner " + std::to_string(g.index()) + " (incarnation " + std::to_string(g.incarnation()) +
-                       ") coordinates a group without this learner; this one leaves it to join that group");
+                       ") is in a group without this learner around a lower index; this one leaves its group to join that one");
       }
     }
     if (g.members() != 0) {

@@ -178,6 +178,38 @@ TEST(LearnerGroup, ValuesOfAnotherLengthAreADefectNamed) {
   EXPECT_THROW(other.get(), std::runtime_error);
 }
 
+TEST(LearnerGroup, OfTwoGroupsTheOneAroundTheHigherIndexLeaves) {
+  // Learner 0 formed a group and went quiet (no heartbeats: it is not advanced), so learner 1
+  // heard none and formed its own: two groups, two publishers.
+  Member m0(0, 70);
+  ASSERT_TRUE(form({&m0}, 1));
+  LearnerGroup::Options quick = fast();
+  quick.alone_after = std::chrono::milliseconds(300);
+  Member m1(1, 71, quick);
+  const auto deadline = Clock::now() + std::chrono::seconds(10);
+  while (m1.advance() != LearnerGroup::Phase::kMember && Clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_EQ(m1.group.phase(), LearnerGroup::Phase::kMember);
+  ASSERT_TRUE(m1.group.coordinator());
+  // Once each hears the other, learner 1 leaves (its restart joins learner 0's group); learner
+  // 0's group goes on.
+  bool left = false;
+  while (!left && Clock::now() < deadline) {
+    m0.advance();
+    try {
+      m1.advance();
+    } catch (const LearnerGroup::Expelled& e) {
+      left = true;
+      EXPECT_NE(std::string(e.what()).find("learner 0"), std::string::npos) << e.what();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_TRUE(left) << "learner 1 left its group for learner 0's";
+  EXPECT_TRUE(m0.group.coordinator());
+  EXPECT_EQ(m0.group.members(), 1);
+}
+
 TEST(LearnerGroup, StrangersAreIgnoredAndChangeNothing) {
   Member m0(0, 60);
   ASSERT_TRUE(form({&m0}, 1));

@@ -8,13 +8,16 @@ update, the lowest-index learner publishing.
                         its own topic; only learner 0 published
   test_learners_ppo     CartPole PPO, 2 learners: reaches 475; learner k trained on the rollouts
                         of actors k and k + 2 (its own queue at the replay)
+  test_learners_with_shards  the same through 2 replay shards: each shard answered both
+                        learners' parts of their batches
   test_learner_killed   the coordinator (learner 0) of two DQN learners SIGKILLed mid-run: its
                         restart joins again with the group's state, versions keep rising, 475
   test_learner_stalled  the coordinator SIGSTOPped: learner 1 drops it after the peer timeout,
                         takes over and publishes versions past it; the launcher kills the stalled
                         process, whose restart joins; 475
   test_learners_refused a2c, a batch or minibatch that does not split, actors that do not split,
-                        learners with replay shards: refused before anything starts, naming the keys
+                        more than 8, and (not yet supported) --security: refused before anything
+                        starts, naming the keys
 
 Each test has its own domain and partition (tests/fleet/conftest.py) and waits on conditions
 with deadlines. By hand:
@@ -100,6 +103,19 @@ def versions_rose(f):
     return versions and all(b >= a for a, b in zip(versions, versions[1:]))
 
 
+@pytest.mark.timeout(300)
+def test_learners_with_shards(launch):
+    f = learn_with_learners(launch, "learners-shards", "cartpole_dqn.yaml", "--set", "fleet.replay_shards=2")
+    l0, l1 = check_group(f)
+    for r in (0, 1):
+        per = f.processes[f"replay-{r}"]["counters"].get("learner", {})
+        for k in ("0", "1"):
+            assert per.get(k, {}).get("requests_served", 0) > 100, f"shard {r} answered learner {k}'s parts: {per}"
+    for c in (l0, l1):
+        sizes = c.get("shard_size", {})
+        assert sizes.get("0", 0) > 0 and sizes.get("1", 0) > 0, f"each learner heard both shards' sizes: {c}"
+
+
 def learner_pid(f, k):
     pids = [p for p in f.pids((b"learner",)) if f"--index\x00{k}\x00".encode() in open(f"/proc/{p}/cmdline", "rb").read()]
     assert len(pids) == 1, f"one process of learner {k}: {pids}"
@@ -163,9 +179,8 @@ def test_learner_stalled(launch, wait_for):
     ("cartpole_dqn.yaml", ["fleet.learners=3"], "dqn.batch_size 64 is not a multiple of fleet.learners 3"),
     ("cartpole_ppo.yaml", ["fleet.learners=2", "ppo.minibatch_size=255"], "ppo.minibatch_size 255 is not a multiple"),
     ("cartpole_ppo.yaml", ["fleet.learners=4", "fleet.actors=6"], "fleet.actors 6 is not a multiple of fleet.learners 4"),
-    ("cartpole_dqn.yaml", ["fleet.learners=2", "fleet.replay_shards=2"], "not supported yet"),
     ("cartpole_dqn.yaml", ["fleet.learners=9"], "learners"),
-], ids=["a2c", "batch", "minibatch", "actors", "shards", "too_many"])
+], ids=["a2c", "batch", "minibatch", "actors", "too_many"])
 def test_learners_refused(ddsrl, configs, tmp_path, domain, config, settings, message):
     sets = [a for s in settings for a in ("--set", s)]
     out = subprocess.run([ddsrl, "launch", os.path.join(configs, config), *sets,
@@ -173,4 +188,17 @@ def test_learners_refused(ddsrl, configs, tmp_path, domain, config, settings, me
                          capture_output=True, text=True, timeout=60)
     assert out.returncode != 0, "refused"
     assert message in out.stderr, out.stderr
+    assert not os.path.exists(tmp_path / "r" / "learner.log"), "nothing started"
+
+
+def test_learners_refused_with_security(ddsrl, configs, tmp_path, domain):
+    # Not supported yet (README, Data-parallel learners): refused before anything starts.
+    keys = tmp_path / "keys"
+    init = subprocess.run([ddsrl, "security", "init", str(keys)], capture_output=True, text=True, timeout=120)
+    assert init.returncode == 0, init.stderr
+    out = subprocess.run([ddsrl, "launch", os.path.join(configs, "cartpole_ppo.yaml"), "--set", "fleet.learners=2",
+                          "--security", str(keys), "--run-dir", str(tmp_path / "r"), "--domain", str(domain)],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode != 0, "refused"
+    assert "fleet.learners 2 with --security is not supported yet" in out.stderr, out.stderr
     assert not os.path.exists(tmp_path / "r" / "learner.log"), "nothing started"
