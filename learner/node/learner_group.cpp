@@ -101,9 +101,13 @@ bool LearnerGroup::take() {
       const auto member = view_.find(g.index());
       const bool other_life = member != view_.end() && member->second != 0 && member->second != g.incarnation();
       const bool stranger = member == view_.end();
-      if ((other_life || stranger) && !(g.members() & bit(self_.index)) && g.index() <= coordinator_index()) {
+      // The group further on wins (more rounds: the state the actors' newest weights come
+      // from), at equal rounds the one around the lower index.
+      const bool ahead = g.round() > round_ || (g.round() == round_ && g.index() < coordinator_index());
+      if ((other_life || stranger) && !(g.members() & bit(self_.index)) && ahead) {
         throw Expelled("learner " + std::to_string(g.index()) + " (incarnation " + std::to_string(g.incarnation()) +
-                       ") is in a group without this learner around a lower index; this one leaves its group to join that one");
+                       ") is in a group without this learner that is further on (round " + std::to_string(g.round()) +
+                       ", this one " + std::to_string(round_) + "); this one leaves its group to join that one");
       }
     }
     if (g.members() != 0) {
@@ -145,7 +149,9 @@ bool LearnerGroup::take() {
       return;
     }
     // Kept while joining too: the coordinator's first round can come before its state is read.
+    // A member's only: a rival group's parts (its members not listing us) are no round of ours.
     if (g.round() <= completed_) return;
+    if (phase_ == Phase::kMember && !view_.count(g.index()) && !(g.members() & bit(self_.index))) return;
     inbox_[{g.round(), g.index()}] = std::move(g);
     while (inbox_.size() > kMaxInbox) inbox_.erase(inbox_.begin());
   });
@@ -154,6 +160,7 @@ bool LearnerGroup::take() {
 
 void LearnerGroup::drop(std::uint32_t index, const std::string& why) {
   if (index == self_.index || view_.erase(index) == 0) return;
+  dropped_at_[index] = round_;
   ++dropped_;
   core::log::warn() << "learner " << index << " left the group: " << why << "; " << view_.size() << " member(s) now"
                     << (coordinator_index() == self_.index ? ", this learner coordinating" : "");
@@ -171,13 +178,15 @@ void LearnerGroup::serve_joiners(const std::function<std::vector<std::uint8_t>()
   const int readers = static_cast<int>(view_.size() - 1 + joiners_.size());
   if (gradients_->matched() < readers || states_->matched() < readers) return;
   const std::vector<std::uint8_t> bytes = encode();
+  std::uint32_t joining = 0;  // every joiner of this call is told of the others too
+  for (const auto& [index, incarnation] : joiners_) joining |= bit(index);
   for (const auto& [index, incarnation] : joiners_) {
     msg::LearnerState s;
     core::dds::stamp(self_, s);
     s.to_index(index);
     s.to_incarnation(incarnation);
     s.round(round_);
-    s.members(mask() | bit(index));
+    s.members(mask() | joining);
     s.snapshot(bytes);
     if (!states_->write(s, Clock::now() + std::chrono::seconds(2))) {
       core::log::warn() << "the group's state for learner " << index << " could not be sent; it will ask again";
@@ -197,6 +206,9 @@ LearnerGroup::Phase LearnerGroup::advance(const std::function<std::vector<std::u
   const bool heard_group = take();
   const auto now = Clock::now();
   if (phase_ == Phase::kMember) {
+    msg::LearnerState stale;
+    while (state_reader_->take(stale)) {
+    }  // states for joiners (every learner's reader gets them): not ours
     serve_joiners(encode);
     if (now - last_heartbeat_ >= options_.heartbeat) {
       send(kHello, {});
@@ -287,8 +299,13 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
           if (!(g->members() & bit(index))) gone.push_back(index);
         }
         for (std::uint32_t index : gone) drop(index, "the coordinator no longer lists it");
+        // (Not one this learner dropped in this round: the coordinator's list was written before
+        // it timed the same member out.)
         for (std::uint32_t i = 0; i < static_cast<std::uint32_t>(options_.learners); ++i) {
-          if ((g->members() & bit(i)) && !view_.count(i)) view_[i] = 0;
+          const auto dropped = dropped_at_.find(i);
+          if ((g->members() & bit(i)) && !view_.count(i) && (dropped == dropped_at_.end() || dropped->second < round_)) {
+            view_[i] = 0;
+          }
         }
       }
     }

@@ -19,11 +19,12 @@
 //     two updates, with its whole learner state (LearnerState: learner/learner_snapshot's
 //     encoding), and the joiner continues from it at the coordinator's round. Learner 0 forms
 //     a group of its own when it hears none within `listen`; any other learner only after
-//     `alone_after`, so a fresh fleet starts as one group around learner 0. Should a restarted
-//     member form a group of its own all the same (it heard none), the members of the group
-//     around the higher index leave it (Expelled) and join the other.
-// So a group loses a member at most `peer_timeout` of training when a learner dies, and the
-// launcher's restart of it joins again with the group's weights.
+//     `alone_after`, so a fresh fleet starts as one group around learner 0.
+//   - Two groups (each timed the other out, or a restarted member heard none and formed its
+//     own): the members of the one less far on (fewer rounds; at equal rounds, around the
+//     higher index) leave it (Expelled) and their restarts join the other.
+// So a group of two loses at most `peer_timeout` of training per silent member when a learner
+// dies, and the launcher's restart of it joins again with the group's weights.
 //
 // Not thread-safe: one node loop thread calls everything. Blocking: combine() waits for the
 // other members (at most peer_timeout per silent member); advance() never blocks.
@@ -145,6 +146,7 @@ class LearnerGroup final : public GradientSync {
   std::map<std::uint32_t, std::uint32_t> view_;  // member index -> incarnation (0: not heard yet)
   std::map<std::uint32_t, std::uint32_t> joiners_;  // asking to join: index -> incarnation
   std::map<std::uint32_t, Clock::time_point> served_at_;  // when each was last sent the state
+  std::map<std::uint32_t, std::uint64_t> dropped_at_;     // the round each member was last dropped in
   static constexpr Clock::duration kServeAgain = std::chrono::seconds(1);
   std::map<std::pair<std::uint64_t, std::uint32_t>, msg::Gradient> inbox_;  // (round, index)
   static constexpr std::size_t kMaxInbox = 256;

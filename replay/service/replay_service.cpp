@@ -199,7 +199,16 @@ void ReplayService::accept(msg::Experience& c) {
   steps_ += c.reward().size();
   if (options_.queue) {
     // The caller's buffer is refilled by the next take.
-    lanes_[lane_of_actor(c.index())].queue.push_back({arrivals_++, std::move(c)});
+    Lane& lane = lanes_[lane_of_actor(c.index())];
+    lane.queue.push_back({arrivals_++, std::move(c)});
+    // With several learners no lane holds more than its share of the queue: a learner that is
+    // down (its actors still collecting) would otherwise fill the queue and stop the intake
+    // of every other learner's actors. Its oldest, stalest chunks go first.
+    const std::size_t share = std::max<std::size_t>(1, options_.queue_capacity / lanes_.size());
+    if (lanes_.size() > 1 && lane.queue.size() > share) {
+      lane.queue.pop_front();
+      ++queue_evicted_;
+    }
     return;
   }
   ready_.clear();
@@ -487,6 +496,7 @@ core::Metrics ReplayService::counters() const {
       add(at + "matched", static_cast<double>(lane.replies ? lane.replies->matched() : 0));
       if (options_.queue) add(at + "queue", static_cast<double>(lane.queue.size()));
     }
+    if (options_.queue) add("queue_evicted", static_cast<double>(queue_evicted_));
   }
   std::size_t size = queued();
   for (const auto& t : tables_) {

@@ -216,6 +216,7 @@ class ReplayService final : public core::dds::NodeWork {
   std::vector<Lane> lanes_;        // options_.learners of them
   std::size_t next_lane_ = 0;      // the lane serve_requests starts with
   std::uint64_t arrivals_ = 0;     // on-policy chunks queued so far (Queued::arrival)
+  std::uint64_t queue_evicted_ = 0;  // several learners: a lane's oldest past its share of the queue
   std::uint64_t reply_retries_ = 0;
   ExperienceIngest ingest_;
   std::vector<Transition> ready_;

@@ -136,6 +136,33 @@ TEST(LearnerGroup, ADeadMemberIsDroppedAndItsRestartJoinsAgain) {
   EXPECT_EQ(sum[1], std::vector<double>{3.0});
 }
 
+TEST(LearnerGroup, OfThreeTheTwoLivingGoOnTogether) {
+  // Both survivors time the dead one out in the same round; neither takes it back from the
+  // coordinator's list of that round (written before the timeout), so neither spins.
+  LearnerGroup::Options three = fast();
+  three.learners = 3;
+  Member m0(0, 80, three), m1(1, 81, three);
+  auto m2 = std::make_unique<Member>(2, 82, three);
+  ASSERT_TRUE(form({&m0, &m1, m2.get()}, 3));
+  auto sum = together({&m0, &m1, m2.get()}, GradientSync::Op::kSum, {{1.0}, {2.0}, {4.0}});
+  EXPECT_EQ(sum[0], std::vector<double>{7.0});
+  EXPECT_EQ(sum[2], std::vector<double>{7.0});
+  m2.reset();
+  const auto start = Clock::now();
+  sum = together({&m0, &m1}, GradientSync::Op::kSum, {{1.0}, {2.0}});
+  EXPECT_EQ(sum[0], std::vector<double>{3.0});
+  EXPECT_EQ(sum[1], std::vector<double>{3.0});
+  EXPECT_LT(Clock::now() - start, 3 * fast().peer_timeout) << "the round ended at about the peer timeout";
+  EXPECT_EQ(m0.group.members(), 2);
+  EXPECT_EQ(m1.group.members(), 2);
+  for (int r = 0; r < 5; ++r) {  // and the next rounds are the two's, without waiting
+    sum = together({&m0, &m1}, GradientSync::Op::kMax, {{1.0}, {2.0}});
+    EXPECT_EQ(sum[0], std::vector<double>{2.0});
+    EXPECT_EQ(sum[1], std::vector<double>{2.0});
+  }
+  EXPECT_EQ(m1.counter("group.dropped"), 1);
+}
+
 TEST(LearnerGroup, TheCoordinatorsDeathHandsTheGroupToTheNext) {
   auto m0 = std::make_unique<Member>(0, 30);
   Member m1(1, 31);

@@ -16,20 +16,22 @@ update, the lowest-index learner publishing.
                         takes over and publishes versions past it; the launcher kills the stalled
                         process, whose restart joins; 475
   test_learners_refused a2c, a batch or minibatch that does not split, actors that do not split,
-                        more than 8, and (not yet supported) --security: refused before anything
-                        starts, naming the keys
+                        more than 8, a stall bound within the peer timeout, and (not yet
+                        supported) observation or reward normalization and --security: refused
+                        before anything starts, naming the keys
 
 Each test has its own domain and partition (tests/fleet/conftest.py) and waits on conditions
 with deadlines. By hand:
   /usr/bin/python3 -m pytest tests/fleet/test_learners.py --ddsrl build/ddsrl
 """
-import csv
 import json
 import os
 import signal
 import subprocess
 
 import pytest
+
+from conftest import policy_versions
 
 
 def check_group(f, learners=2):
@@ -93,14 +95,8 @@ def test_learners_ppo(launch):
     served = [per.get(k, {}).get("requests_served", 0) for k in ("0", "1")]
     # Every update takes one rollout of each of its 2 actors: both learners as many.
     assert min(served) > 0 and abs(served[0] - served[1]) <= 8, f"each learner was served its own actors' rollouts: {per}"
-    assert l0["consumed_steps"] / l0["updates"] == l1["consumed_steps"] / l1["updates"], \
-        "the group's schedules ran alike (each update counts the whole group's rollouts)"
-
-
-def versions_rose(f):
-    with open(os.path.join(f.dir, "metrics.csv")) as m:
-        versions = [float(r["policy_version"]) for r in csv.DictReader(m) if r.get("policy_version") not in ("", None)]
-    return versions and all(b >= a for a, b in zip(versions, versions[1:]))
+    # Each update counts the whole group's rollouts: 4 actors x 2 envs x 32 steps.
+    assert l0["consumed_steps"] == 256 * l0["updates"] and l1["consumed_steps"] == 256 * l1["updates"], (l0, l1)
 
 
 @pytest.mark.timeout(300)
@@ -136,7 +132,7 @@ def long_dqn_group(launch, name, wait_for):
     return f, learner
 
 
-def finish_after_loss(f):
+def finish_after_loss(f, before):
     code = f.finish(300)
     print(json.dumps(f.summary))
     assert f.summary.get("restarts", {}).get("learner") == 1, f"one learner restart: {f.summary.get('restarts')}"
@@ -144,7 +140,8 @@ def finish_after_loss(f):
         f"the run reaches 475 after losing a learner (exit {code}: {f.summary.get('reason')})"
     assert "joined the group of" in logs(f, "learner.log"), "the restarted learner 0 joined with the group's state"
     check_group(f)
-    assert versions_rose(f), "versions keep rising across the loss"
+    assert f.summary["policy_version"] > before + 100, \
+        f"versions rose well past {before}, the newest at the loss: {f.summary['policy_version']}"
 
 
 @pytest.mark.timeout(330)
@@ -152,9 +149,10 @@ def test_learner_killed(launch, wait_for):
     # Its restart (a second later) says hello before the peer timeout: learner 1 lets the new
     # life in at once, in place of the dead one.
     f, learner = long_dqn_group(launch, "learner-kill", wait_for)
+    before = max(policy_versions(f) or [0])
     os.kill(learner_pid(f, 0), signal.SIGKILL)
     wait_for(lambda: "joined the group of" in logs(f, "learner.log"), 60, "the restarted learner 0 to join the group")
-    finish_after_loss(f)
+    finish_after_loss(f, before)
     assert f.processes["learner-1"]["counters"]["group"]["dropped"] >= 1, "learner 1 dropped the dead life"
 
 
@@ -163,13 +161,14 @@ def test_learner_stalled(launch, wait_for):
     # Learner 0 (the coordinator) stops answering: after the peer timeout learner 1 drops it,
     # coordinates and publishes; the launcher kills the stalled process and its restart joins.
     f, learner = long_dqn_group(launch, "learner-stall", wait_for)
+    before = max(policy_versions(f) or [0])
     os.kill(learner_pid(f, 0), signal.SIGSTOP)
     wait_for(lambda: learner(1).get("group", {}).get("coordinator") == 1, 60, "learner 1 to take over")
     taken_over_at = learner(1).get("version", 0)
     wait_for(lambda: f.status().get("learner-1", {}).get("policy_version", 0) > taken_over_at + 20, 60,
              "learner 1 to publish versions past the takeover")
     wait_for(lambda: "joined the group of" in logs(f, "learner.log"), 90, "the stalled learner's restart to join")
-    finish_after_loss(f)
+    finish_after_loss(f, before)
     assert "coordinating the group of learners" in logs(f, "learner-1.log")
     assert f.summary.get("stalls", 0) >= 1, f"the launcher killed the stalled learner: {f.summary.get('stalls')}"
 
@@ -180,7 +179,9 @@ def test_learner_stalled(launch, wait_for):
     ("cartpole_ppo.yaml", ["fleet.learners=2", "ppo.minibatch_size=255"], "ppo.minibatch_size 255 is not a multiple"),
     ("cartpole_ppo.yaml", ["fleet.learners=4", "fleet.actors=6"], "fleet.actors 6 is not a multiple of fleet.learners 4"),
     ("cartpole_dqn.yaml", ["fleet.learners=9"], "learners"),
-], ids=["a2c", "batch", "minibatch", "actors", "too_many"])
+    ("cartpole_ppo.yaml", ["fleet.learners=2", "policy.normalize_obs=true"], "policy.normalize_obs or policy.normalize_reward"),
+    ("cartpole_dqn.yaml", ["fleet.learners=2", "fleet.stall_seconds=4"], "fleet.stall_seconds must exceed 5"),
+], ids=["a2c", "batch", "minibatch", "actors", "too_many", "normalize", "stall_seconds"])
 def test_learners_refused(ddsrl, configs, tmp_path, domain, config, settings, message):
     sets = [a for s in settings for a in ("--set", s)]
     out = subprocess.run([ddsrl, "launch", os.path.join(configs, config), *sets,

@@ -44,8 +44,10 @@ def restored_lines(run_dir):
 def test_learner_sigkill(launch, wait_for, algorithm):
     # PPO on 3 actors can meet the target at the first evaluation, seconds in: its run has a
     # budget and one evaluation at the end (which must reach 475), so the kill is mid-run.
-    # DQN's first evaluation (5000 env steps) comes well after the kill.
-    budget = ["--set", "eval.every=0", "--set", "stop.env_steps=150000"] if algorithm == "ppo" else []
+    # DQN's first evaluation comes well after the kill (at 5000 env steps a lucky seed met the
+    # target 1.6 s in, before the kill: the run ended first).
+    budget = (["--set", "eval.every=0", "--set", "stop.env_steps=150000"] if algorithm == "ppo" else
+              ["--set", "eval.after=20000"])
     f = launch("lkill", f"cartpole_{algorithm}.yaml", "--actors", "3", "--set", "fleet.snapshot_seconds=1", *budget)
     f.wait_ready()
     # Killed once a periodic snapshot holds some training: one written after version 5 was out

@@ -55,14 +55,17 @@ TEST(InProcessSyncGroup, EveryMemberGetsTheCombinedValues) {
 
 using testing_learner::small_problem;
 
-// Runs train(l, sync) for members 0 and 1 of a group, each on its own thread: "in_process",
-// or "dds" (each member a LearnerGroup on its own participant, formed before it trains).
-using Train = std::function<void(int member, learner::GradientSync& sync)>;
+// Runs train(l, sync, begin) for members 0 and 1 of a group, each on its own thread:
+// "in_process", or "dds" (each member a LearnerGroup on its own participant, formed before it
+// trains). train calls begin(model) before each update: the DDS group's rounds then carry the
+// fingerprint of the member's weights, which the members compare.
+using Begin = std::function<void(const core::Model&)>;
+using Train = std::function<void(int member, learner::GradientSync& sync, const Begin& begin)>;
 void with_two_members(const std::string& kind, const Train& train) {
   std::vector<std::thread> threads;
   if (kind == "in_process") {
     learner::InProcessSyncGroup group(2);
-    for (int l = 0; l < 2; ++l) threads.emplace_back([&, l] { train(l, group.member(l)); });
+    for (int l = 0; l < 2; ++l) threads.emplace_back([&, l] { train(l, group.member(l), [](const core::Model&) {}); });
     for (auto& t : threads) t.join();
     return;
   }
@@ -90,7 +93,12 @@ void with_two_members(const std::string& kind, const Train& train) {
           std::this_thread::sleep_for(std::chrono::milliseconds(10));
         }
         EXPECT_EQ(group.members(), 2);
-        train(l, group);
+        train(l, group, [&](const core::Model& m) {
+          std::vector<float> w;
+          m.get_weights(w);
+          group.begin_update(learner::weights_fingerprint(w));
+        });
+        EXPECT_EQ(group.members(), 2) << "no member was left out: the weights stayed the same";
       }
       done.arrive_and_wait();
     });
@@ -170,12 +178,13 @@ TEST_P(GradientSync, TwoDqnLearnersOnHalvesMakeTheWholeBatchesUpdates) {
   std::vector<std::unique_ptr<core::Model>> models;
   std::vector<std::vector<double>> part_priorities(2);
   for (int l = 0; l < 2; ++l) models.push_back(dqn->make_model(p, 3));
-  with_two_members(GetParam(), [&](int l, learner::GradientSync& sync) {
+  with_two_members(GetParam(), [&](int l, learner::GradientSync& sync, const Begin& begin) {
     auto learner = dqn->make_transition_learner(*models[l], p, 3);
     ASSERT_TRUE(learner->set_gradient_sync(&sync));
     std::vector<double> pr;
     core::Metrics m;
     for (const auto& b : data) {
+      begin(*models[l]);
       learner->learn(part(b, 32 * l, 32), 0.5f, pr, m);
       part_priorities[l].insert(part_priorities[l].end(), pr.begin(), pr.end());
     }
@@ -251,11 +260,14 @@ TEST_P(GradientSync, TwoPpoLearnersOnHalvesMakeTheWholeRolloutsUpdates) {
 
   std::vector<std::unique_ptr<core::Model>> models;
   for (int l = 0; l < 2; ++l) models.push_back(part_ppo->make_model(p, 3));
-  with_two_members(GetParam(), [&](int l, learner::GradientSync& sync) {
+  with_two_members(GetParam(), [&](int l, learner::GradientSync& sync, const Begin& begin) {
     auto learner = part_ppo->make_rollout_learner(*models[l], p, 3);
     ASSERT_TRUE(learner->set_gradient_sync(&sync));
     core::Metrics m;
-    for (const auto& pr : parts) learner->learn(pr[static_cast<std::size_t>(l)], 1.0f, m);
+    for (const auto& pr : parts) {
+      begin(*models[l]);
+      learner->learn(pr[static_cast<std::size_t>(l)], 1.0f, m);
+    }
   });
   EXPECT_EQ(weights(*models[0]), weights(*models[1])) << "the learners' weights stay identical";
   expect_near(weights(*models[0]), weights(*whole_model), "two learners against one");
