@@ -23,6 +23,7 @@
 #include "core/dds/participant.hpp"
 #include "core/dds/wire.hpp"
 #include "replay/service/replay_service.hpp"
+#include "cartpole_chunk.hpp"
 
 using namespace ddsrl;
 using core::dds::Clock;
@@ -64,37 +65,7 @@ replay::ReplayServiceOptions replay_options(const std::string& run, int domain, 
 
 // A chunk of 8 CartPole steps of actor `actor` (incarnation 1), one env; on-policy a rollout.
 msg::Experience chunk_of(const std::string& run, std::uint32_t actor, std::uint64_t number, bool on_policy) {
-  msg::Experience c;
-  c.run(run);
-  c.role("actor");
-  c.index(actor);
-  c.incarnation(1);
-  c.chunk_number(number);
-  c.obs_dim(4);
-  c.action_dim(1);
-  c.envs(1);
-  constexpr int kSteps = 8;
-  for (int s = 0; s < kSteps; ++s) {
-    c.env_index().push_back(0);
-    for (int j = 0; j < 4; ++j) {
-      c.obs().push_back(0.01f * static_cast<float>(s + j));
-      if (!on_policy) c.next_obs().push_back(0.01f * static_cast<float>(s + j + 1));
-    }
-    c.action().push_back(static_cast<float>(s % 2));
-    c.reward().push_back(1.0f);
-    c.terminated().push_back(false);
-    c.truncated().push_back(false);
-    if (on_policy) {
-      c.log_prob().push_back(-0.69f);
-      c.value().push_back(1.0f);
-      c.bootstrap_value().push_back(0.0f);
-    }
-  }
-  if (on_policy) {
-    c.steps(kSteps);
-    c.last_value({1.0f});
-  }
-  return c;
+  return testing_fleet::cartpole_chunk(run, number, 8, on_policy, actor);
 }
 
 // The test's side: a participant with an actor's experience writer, the learners' request
