@@ -58,7 +58,8 @@ ddsrl_test(table_snapshot_test SOURCES replay/table_snapshot_test.cpp LIBS ddsrl
 # (tests/fuzz/corpus/<target>) and mutations of it, in every build; the libFuzzer binaries
 # themselves need -DDDSRL_FUZZ=ON and clang (deploy/fuzz.sh). fuzz_seeds rewrites the generated
 # seeds of the corpus: build/tests/fuzz_seeds tests/fuzz/corpus.
-set(DDSRL_FUZZ_TARGETS policy_file snapshot_file config env_trace experience sample_reply parameters control priorities)
+set(DDSRL_FUZZ_TARGETS policy_file snapshot_file config env_trace experience sample_reply parameters control priorities
+    learner_state)
 # The four intakes that live in upper floors are compiled in from their own files, so that the
 # fuzz build (every file under the sanitizers, deploy/fuzz.sh, in CI) compiles the layers the
 # targets reach and not the whole tree: about 40% less to build. Each file needs only the

@@ -61,6 +61,16 @@ def control_stop(ddsrl, domain, run, *extra, expect=1, wait=6):
 
 
 @pytest.mark.timeout(240)
+def unexpected_rejections(f, replay):
+    """The replay's rejections (counters rejected_<why>) but those an actor's restart explains:
+    what its killed life left in flight is refused once the roster lists the next life
+    (duplicate_sender). A secured fleet restarts an actor whose handshake stalled (Fast DDS 2.9,
+    handshake_restarts), so a run may have them."""
+    restarted = f.summary.get("restarts", {}).get("actor", 0) > 0
+    return {k: v for k, v in replay.items()
+            if k.startswith("rejected_") and v and not (k == "rejected_duplicate_sender" and restarted)}
+
+
 def test_secured_fleet_learns(launch, ddsrl, tmp_path):
     keystore = init(ddsrl, str(tmp_path / "keystore"))
     f = launch("secure-learn", "cartpole_ppo.yaml", "--actors", "3", "--security", keystore)
@@ -70,7 +80,8 @@ def test_secured_fleet_learns(launch, ddsrl, tmp_path):
     assert f.summary.get("target_reached") is True, f"evaluation {f.summary.get('eval_mean')} reaches 475"
     replay = f.processes["replay-0"]["counters"]
     assert set(replay.get("chunks_from", {})) == {"0", "1", "2"}, f"every actor's chunks reached the replay: {replay}"
-    assert replay.get("rejected", 1) == 0, f"the replay rejected nothing: {replay}"
+    assert "rejected" in replay and not unexpected_rejections(f, replay), \
+        f"the replay rejected nothing a restart does not explain: {unexpected_rejections(f, replay)} {replay}"
 
 
 @pytest.mark.timeout(240)
@@ -87,7 +98,8 @@ def test_secured_shards(launch, ddsrl, tmp_path):
     for r in (0, 1):
         replay = f.processes[f"replay-{r}"]["counters"]
         assert set(replay.get("chunks_from", {})) == {str(r)}, f"shard {r} heard actor {r}: {replay}"
-        assert replay.get("rejected", 1) == 0 and replay.get("size", 0) > 0, replay
+        assert "rejected" in replay and not unexpected_rejections(f, replay), (unexpected_rejections(f, replay), replay)
+        assert replay.get("size", 0) > 0, replay
 
 
 @pytest.mark.timeout(240)
@@ -183,7 +195,8 @@ def test_impostors(launch, ddsrl, configs, domain, tmp_path, wait_for):
     assert f.summary.get("stopped_by"), f"who stopped it is said: {f.summary}"
     replay = f.processes["replay-0"]["counters"]
     assert set(replay.get("chunks_from", {})) == {"0", "1"}, f"only the fleet's actors reached the replay: {replay}"
-    assert replay.get("rejected", 1) == 0, f"the replay rejected nothing: {replay}"
+    assert "rejected" in replay and not unexpected_rejections(f, replay), \
+        f"the replay rejected nothing a restart does not explain: {unexpected_rejections(f, replay)} {replay}"
     rogue_log = open(tmp_path / "rogue-actor.log").read()
     assert "parameters version" not in rogue_log, f"Parameters reached an unauthenticated actor: {rogue_log[-500:]}"
 

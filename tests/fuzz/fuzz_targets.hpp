@@ -26,6 +26,9 @@
 //   priorities     byte 0 picks the priority exponent (0.6 or 1); the rest is Priorities: the
 //                  replay's Table::update_priorities on a prioritized table, then inserts at the
 //                  largest priority and a batch, which must be one the learner accepts
+//   learner_state  byte 0 picks dqn or ppo; the rest is a LearnerState (a learner group's
+//                  state for a joiner): SnapshotFile::parse and decode_learner_snapshot as the
+//                  joiner does, then the restored model acts
 // A table that a target loads or updates must go on serving batches the learner takes in
 // (wire::from_reply: every probability in (0, 1]); expect_servable throws std::logic_error
 // (which no target accepts) otherwise.
@@ -50,6 +53,7 @@ int fuzz_sample_reply(const std::uint8_t* data, std::size_t size);
 int fuzz_parameters(const std::uint8_t* data, std::size_t size);
 int fuzz_control(const std::uint8_t* data, std::size_t size);
 int fuzz_priorities(const std::uint8_t* data, std::size_t size);
+int fuzz_learner_state(const std::uint8_t* data, std::size_t size);
 
 void expect_servable(const std::vector<core::SampledItem>& batch);
 

@@ -14,6 +14,10 @@
 #include "core/policy.hpp"
 #include "core/replay_shards.hpp"
 #include "core/q_network.hpp"
+#include "core/config.hpp"
+#include "core/io/snapshot_file.hpp"
+#include "learner/algorithm.hpp"
+#include "learner/learner_snapshot.hpp"
 #include "fuzz_targets.hpp"
 #include "idl/ddsrlPubSubTypes.h"
 #include "launcher/fleet_status.hpp"
@@ -194,6 +198,47 @@ int fuzz_parameters(const std::uint8_t* data, std::size_t size) {
   return 0;
 }
 
+// The algorithms a learner group's state is decoded for: dqn (even) or ppo (odd) on a
+// CartPole-sized problem with small networks.
+struct GroupProblem {
+  std::shared_ptr<learner::Algorithm> algorithm;
+  learner::Problem problem;
+};
+const GroupProblem& group_problem(std::uint8_t selector) {
+  static const std::vector<GroupProblem> all = [] {
+    std::vector<GroupProblem> out;
+    for (const char* name : {"dqn", "ppo"}) {
+      core::ConfigNode root = core::ConfigNode::load_string(std::string(name) + ": {}\n", "fuzz.yaml");
+      GroupProblem g{learner::find_algorithm(name).configure(root.child(name)), {}};
+      g.problem.network.obs_dim = 4;
+      g.problem.network.discrete = true;
+      g.problem.network.action_dim = 2;
+      g.problem.network.hidden = {8, 8};
+      g.problem.obs_low.assign(4, -1e30f);
+      g.problem.obs_high.assign(4, 1e30f);
+      out.push_back(std::move(g));
+    }
+    return out;
+  }();
+  return all[selector % 2];
+}
+
+int fuzz_learner_state(const std::uint8_t* data, std::size_t size) {
+  if (size < 1) return 0;
+  msg::LearnerState m;
+  if (!deserialize<msg::LearnerStatePubSubType>(data + 1, size - 1, m)) return 0;
+  // What a joining learner does with it (learner/node: adopt_group_state): the whole learner,
+  // verified and decoded for its own algorithm and problem, or refused with the reason.
+  const GroupProblem& g = group_problem(data[0]);
+  try {
+    const core::io::SnapshotFile f = core::io::SnapshotFile::parse(m.snapshot(), "fuzz", learner::kLearnerSnapshotKind);
+    learner::RestoredLearner r = learner::decode_learner_snapshot(f, *g.algorithm, g.problem, 1);
+    act(*r.model);
+  } catch (const core::io::FormatError&) {
+  }
+  return 0;
+}
+
 int fuzz_control(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;
   const std::uint8_t* body = data + 1;
@@ -333,6 +378,27 @@ std::vector<std::vector<std::uint8_t>> wire_seeds(const char* target) {
     a.chunk_number(4);
     g.positions().push_back(a);
     seeds.push_back(serialize<msg::ReplayProgressPubSubType>(g, 3));
+  } else if (t == "learner_state") {
+    // A fresh learner's whole state, as a coordinator sends it to a joiner.
+    for (std::uint8_t sel = 0; sel < 2; ++sel) {
+      const GroupProblem& g = group_problem(sel);
+      auto m = g.algorithm->make_model(g.problem, 1);
+      std::unique_ptr<learner::RolloutLearner> rollout;
+      std::unique_ptr<learner::TransitionLearner> transition;
+      if (sel == 0) {
+        transition = g.algorithm->make_transition_learner(*m, g.problem, 1);
+      } else {
+        rollout = g.algorithm->make_rollout_learner(*m, g.problem, 1);
+      }
+      msg::LearnerState s;
+      s.run(kRun);
+      s.role("learner");
+      s.to_index(1);
+      s.round(7);
+      s.members(3);
+      s.snapshot(learner::encode_learner_snapshot({}, *m, rollout.get(), transition.get()));
+      seeds.push_back(serialize<msg::LearnerStatePubSubType>(s, sel));
+    }
   } else if (t == "priorities") {
     for (std::uint8_t s = 0; s < 2; ++s) {
       msg::Priorities p;
