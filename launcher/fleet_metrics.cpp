@@ -32,7 +32,8 @@ experiment::MetricsRow fleet_row(const FleetStatus& f, experiment::Rates& rates,
   if (std::isnan(row.steps_per_second)) row.steps_per_second = t > 0 ? steps / t : NAN;
   row.episodes = static_cast<double>(f.episodes());
   row.mean_return_100 = f.mean_return_100();
-  row.policy_lag = f.counter(f.lead_learner(), "policy_lag", NAN);
+  const std::string lead = f.lead_learner();
+  row.policy_lag = f.counter(lead, "policy_lag", NAN);
   // Replay shards: what they hold and move together.
   row.replay_size = f.sum("replay", "size", NAN);
   double inserts = NAN, samples = NAN;
@@ -42,10 +43,10 @@ experiment::MetricsRow fleet_row(const FleetStatus& f, experiment::Rates& rates,
     if (!std::isnan(s)) samples = (std::isnan(samples) ? 0 : samples) + s;
   }
   if (std::isnan(inserts)) inserts = f.sum("replay", "steps", NAN);
-  if (std::isnan(samples)) samples = f.counter(f.lead_learner(), "consumed_steps", NAN);
+  if (std::isnan(samples)) samples = f.counter(lead, "consumed_steps", NAN);
   row.inserts_per_second = rates.rate("inserts", inserts, t);
   row.samples_per_second = rates.rate("samples", samples, t);
-  row.updates = f.counter(f.lead_learner(), "updates", NAN);
+  row.updates = f.counter(lead, "updates", NAN);
   row.updates_per_second = rates.rate("updates", row.updates, t);
   row.replay_steps = f.sum("replay", "steps", NAN);
   return row;

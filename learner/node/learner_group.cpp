@@ -345,9 +345,8 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
   result_.assign(values.size(), 0.0);
   std::size_t parts = 0;
   for (const auto& [index, incarnation] : view_) {  // in index order: the same sums in every member
-    std::span<const double> part = values;
-    if (index != self_.index) {
-      const msg::Gradient* g = message(index);
+    const msg::Gradient* g = index == self_.index ? nullptr : message(index);
+    if (g != nullptr) {
       if (g->weights_hash() != reference) {
         left_out.push_back(index);
         continue;
@@ -360,17 +359,11 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
                                  " with operation " + std::to_string(static_cast<int>(op)) +
                                  ": the learners' updates differ");
       }
-      part = g->values();
     }
-    const msg::Gradient* g = index == self_.index ? nullptr : message(index);
     const bool single = g != nullptr && !g->floats().empty();
     for (std::size_t i = 0; i < values.size(); ++i) {
-      const double v = single ? static_cast<double>(g->floats()[i]) : part[i];
-      if (parts == 0) {
-        result_[i] = v;
-      } else {
-        result_[i] = op == Op::kMax ? std::max(result_[i], v) : result_[i] + v;
-      }
+      const double v = g == nullptr ? values[i] : single ? static_cast<double>(g->floats()[i]) : g->values()[i];
+      result_[i] = parts == 0 ? v : op == Op::kMax ? std::max(result_[i], v) : result_[i] + v;
     }
     ++parts;
   }

@@ -81,6 +81,16 @@ LearnerNode::LearnerNode(LearnerNodeOptions options)
   }
 }
 
+void LearnerNode::commit(RestoredLearner& r) {
+  // The learners refer to the model they were made with: they go first.
+  rollout_learner_.reset();
+  transition_learner_.reset();
+  model_ = std::move(r.model);
+  rollout_learner_ = std::move(r.rollout);
+  transition_learner_ = std::move(r.transition);
+  if (group_) attach_group();
+}
+
 void LearnerNode::attach_group() {
   const bool attached = rollout_learner_ ? rollout_learner_->set_gradient_sync(group_.get())
                                          : transition_learner_->set_gradient_sync(group_.get());
@@ -95,12 +105,7 @@ std::uint64_t LearnerNode::fingerprint() {
 void LearnerNode::adopt_group_state(const std::vector<std::uint8_t>& bytes) {
   core::io::SnapshotFile file = core::io::SnapshotFile::parse(bytes, "the group's learner state", kLearnerSnapshotKind);
   RestoredLearner r = decode_learner_snapshot(file, *options_.algorithm, options_.problem, options_.seed);
-  rollout_learner_.reset();
-  transition_learner_.reset();
-  model_ = std::move(r.model);
-  rollout_learner_ = std::move(r.rollout);
-  transition_learner_ = std::move(r.transition);
-  attach_group();
+  commit(r);
   // The group's counters, epoch included: its versions are this learner's from now on.
   const LearnerProgress& p = r.progress;
   epoch_ = p.epoch;
@@ -153,12 +158,7 @@ bool LearnerNode::restore() {
     if (!skipped.empty()) core::log::warn() << "no learner snapshot could be restored: starting afresh";
     return false;
   }
-  // Commit: the learners refer to the model they were made with.
-  rollout_learner_.reset();
-  transition_learner_.reset();
-  model_ = std::move(r->model);
-  rollout_learner_ = std::move(r->rollout);
-  transition_learner_ = std::move(r->transition);
+  commit(*r);
   const LearnerProgress& p = r->progress;
   epoch_ = p.epoch + 1;
   published_ = p.version + 1;

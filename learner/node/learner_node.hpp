@@ -55,6 +55,7 @@
 #include "core/dds/participant.hpp"
 #include "core/io/snapshot_store.hpp"
 #include "learner/algorithm.hpp"
+#include "learner/learner_snapshot.hpp"
 #include "learner/node/learner_group.hpp"
 
 namespace ddsrl::learner {
@@ -141,6 +142,8 @@ class LearnerNode final : public core::dds::NodeWork {
   bool group_member();
   // The group's whole state, from its coordinator, in place of this learner's.
   void adopt_group_state(const std::vector<std::uint8_t>& bytes);
+  // Takes a restored model and learner in place of this learner's (and to the group, if any).
+  void commit(RestoredLearner& restored);
   // Hands the current learner to the group for its combinations; throws when it cannot.
   void attach_group();
   std::uint64_t fingerprint();
