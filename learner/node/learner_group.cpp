@@ -92,6 +92,10 @@ bool LearnerGroup::take() {
       ++ignored_;
       return;
     }
+    if (options_.admit && !options_.admit(g.role(), g.index(), g.incarnation())) {
+      ++refused_;  // another process claims a learner the launcher started
+      return;
+    }
     if (g.members() != 0 && phase_ == Phase::kMember) {
       // Another life of one of our members coordinating a group without us (it restarted and
       // heard none): two groups, two publishers. The one around the lower index goes on; a
@@ -218,7 +222,7 @@ LearnerGroup::Phase LearnerGroup::advance(const std::function<std::vector<std::u
   }
   msg::LearnerState s;
   while (state_reader_->take(s)) {
-    if (s.run() != self_.run || s.role() != "learner" || s.index() >= static_cast<std::uint32_t>(options_.learners) ||
+    if ((options_.admit && !options_.admit(s.role(), s.index(), s.incarnation())) || s.run() != self_.run || s.role() != "learner" || s.index() >= static_cast<std::uint32_t>(options_.learners) ||
         s.to_index() != self_.index || s.to_incarnation() != self_.incarnation || !(s.members() & bit(self_.index))) {
       continue;
     }
@@ -389,6 +393,7 @@ void LearnerGroup::counters(core::Metrics& out) const {
   out.push_back({"group.left_out", static_cast<double>(left_out_)});
   out.push_back({"group.ignored", static_cast<double>(ignored_)});
   out.push_back({"group.resent", static_cast<double>(resent_)});
+  out.push_back({"group.refused", static_cast<double>(refused_)});
   out.push_back({"group.wait_ms", wait_ms_});
 }
 

@@ -70,6 +70,9 @@ class LearnerGroup final : public GradientSync {
     Clock::duration listen = std::chrono::milliseconds(1500);
     Clock::duration alone_after = std::chrono::seconds(20);    // any other learner, after this
     Clock::duration heartbeat = std::chrono::milliseconds(250);
+    // Whether (role, index, incarnation) may speak for its learner index (the node's
+    // IdentityGate: a second process claiming a listed learner is refused); empty: anyone.
+    std::function<bool(const std::string&, std::uint32_t, std::uint32_t)> admit;
   };
 
   // This learner can no longer be a member; the message says why. Its process should exit
@@ -155,7 +158,7 @@ class LearnerGroup final : public GradientSync {
   static constexpr std::size_t kSentKept = 4;
   std::vector<double> result_;
   // Status.
-  std::uint64_t dropped_ = 0, joins_served_ = 0, left_out_ = 0, ignored_ = 0, resent_ = 0;
+  std::uint64_t dropped_ = 0, joins_served_ = 0, left_out_ = 0, ignored_ = 0, resent_ = 0, refused_ = 0;
   static constexpr Clock::duration kResend = std::chrono::milliseconds(200);  // a part not answered this long
   double wait_ms_ = 0;  // in combine(), waiting for the others
 };

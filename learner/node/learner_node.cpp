@@ -75,6 +75,9 @@ LearnerNode::LearnerNode(LearnerNodeOptions options)
     LearnerGroup::Options g;
     g.learners = options_.learners;
     g.peer_timeout = options_.group_peer_timeout;
+    g.admit = [this](const std::string& role, std::uint32_t index, std::uint32_t incarnation) {
+      return loop_->gate().admit(role, index, incarnation);
+    };
     if (restored) g.listen = std::chrono::seconds(8);  // a restart: its group is likely running
     group_ = std::make_unique<LearnerGroup>(*participant_, options_.id, g);
     attach_group();
