@@ -80,14 +80,6 @@ learner::LearnerNodeOptions learner_options(const RunConfig& c, const FleetArgs&
   o.id = node_id(a, "learner");
   o.algorithm = c.algorithm;
   o.learners = c.fleet.learners;
-  if (o.learners > 1 && !a.security.empty()) {
-    // Seen here with Fast DDS 2.9's DDS Security: after a learner joins, the coordinator's
-    // parts of the next round never reach it (its own reach the coordinator), the peer timeout
-    // parts them, and the rival-group rule sends the joiner round again (README).
-    throw core::ConfigError(c.path + ": fleet.learners " + std::to_string(o.learners) +
-                            " with --security is not supported yet: a learner group's rounds stall after every join "
-                            "under DDS Security (README, Data-parallel learners)");
-  }
   if (o.learners > 1) {
     // Each of L learners trains on its part of every batch (checked when the config loaded).
     std::string why;

@@ -90,11 +90,6 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
       throw core::ConfigError(c.path + ": fleet.learners > 1 with policy.normalize_obs or policy.normalize_reward is not "
                               "supported yet: each learner would keep the statistics of its own actors only");
     }
-    // A member waits up to 5 s for a silent peer inside a round, sending no Status meanwhile.
-    if (fc.stall_seconds <= 5) {
-      throw core::ConfigError(c.path + ": fleet.stall_seconds must exceed 5 with fleet.learners > 1: a learner waits "
-                              "up to 5 s inside an update for a silent peer");
-    }
     // Learner k trains on the rollouts of actors k, k + L, ...: every learner as many.
     if (rollouts && fc.actors % fc.learners != 0) {
       throw core::ConfigError(c.path + ": fleet.actors " + std::to_string(fc.actors) + " is not a multiple of fleet.learners " +

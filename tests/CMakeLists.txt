@@ -203,9 +203,11 @@ ddsrl_pytest(fleet_learners_dqn fleet/test_learners.py "test_learners_dqn" 330 D
 ddsrl_pytest(fleet_learners_ppo fleet/test_learners.py "test_learners_ppo" 330 DOMAIN 171)
 ddsrl_pytest(fleet_learner_killed fleet/test_learners.py "test_learner_killed" 360 DOMAIN 172)
 ddsrl_pytest(fleet_learner_stalled fleet/test_learners.py "test_learner_stalled" 360 DOMAIN 174)
+ddsrl_pytest(fleet_learner_killed_ppo fleet/test_learners.py "test_learner_killed_ppo" 360 DOMAIN 178)
 ddsrl_pytest(fleet_learners_refused fleet/test_learners.py "test_learners_refused" 120 DOMAIN 173)
 ddsrl_pytest(fleet_learners_shards fleet/test_learners.py "test_learners_with_shards" 330 DOMAIN 175)
-ddsrl_pytest(fleet_learners_refused_secured fleet/test_learners.py "test_learners_refused_with_security" 180 DOMAIN 176)
+ddsrl_pytest(fleet_learners_secured fleet/test_learners.py "test_learners_secured" 300 DOMAIN 176)
+ddsrl_pytest(fleet_learners_actor_stalled fleet/test_learners.py "test_learners_actor_stalled" 330 DOMAIN 177)
 
 # A fleet across three network namespaces over UDP, and the same through a lossy transport.
 ddsrl_pytest(fleet_netns fleet/test_netns.py "test_netns_fleet" 500 DOMAIN 116)

@@ -185,6 +185,13 @@ bool ActorNode::may_collect() {
     chunks_at_version_ = static_cast<std::uint64_t>(o_.max_policy_lag);
     return true;
   }
+  // Taken in, and still no version long after: another on this version (the same weights, so
+  // still on-policy) in place of the one its learner lost.
+  if (taken_ == static_cast<std::int64_t>(chunk_number_) - 1 && now - taken_moved_ >= kVersionLostAfter) {
+    ++recollected_;
+    chunks_at_version_ = static_cast<std::uint64_t>(o_.max_policy_lag);
+    return true;
+  }
   return false;
 }
 
@@ -227,6 +234,7 @@ void ActorNode::fill_status(msg::Status& s) {
                      {"pacing_waits", static_cast<double>(paced_)},
                      {"pacing_probes", static_cast<double>(probes_)},
                      {"chunks_resent", static_cast<double>(resent_)},
+                     {"chunks_recollected", static_cast<double>(recollected_)},
                      {"resend.replay_restarts", static_cast<double>(replay_restarts_)},
                      {"resend.chunks", static_cast<double>(chunks_sent_again_)},
                      {"resend.kept", static_cast<double>(kept_.size())},

@@ -13,7 +13,10 @@
 // it taking chunks) paces the actors even on a lossy profile that gives no back-pressure. When
 // nothing has been taken for pacing_timeout seconds (the chunks in flight were lost), the actor
 // sends one more; an on-policy actor whose last chunk was lost collects another on the same
-// version instead of waiting for a version that cannot come.
+// version instead of waiting for a version that cannot come, and so does one whose last chunk
+// was taken in but no version came for kVersionLostAfter (the learner that took it may have
+// died with it: a member of a learner group, whose restart joins with the group's state, and
+// the others wait for its part of the update).
 //
 // Resend after a replay restart: the actor keeps its chunks beyond the newest one the older of
 // the replay's two kept snapshots holds (ReplayProgress.durable, what every future restart of
@@ -120,6 +123,9 @@ class ActorNode final : public core::dds::NodeWork {
   std::int64_t durable_ = -1;
   std::int64_t resync_until_ = -1;  // after a resend: the newest chunk sent before it; -1 none
   std::chrono::steady_clock::time_point taken_moved_{};
+  // As the learner's "no update for 10 s" (learner/node): far beyond a version's round trip,
+  // so a fleet that is only slow never gets a second chunk of a version from it.
+  static constexpr std::chrono::seconds kVersionLostAfter{10};
   std::uint64_t replay_restarts_ = 0, chunks_sent_again_ = 0, overflow_ = 0;
   bool have_weights_ = false;
   core::dds::wire::ParametersOrder order_;  // of the weights in use
@@ -127,7 +133,7 @@ class ActorNode final : public core::dds::NodeWork {
   std::int64_t taken_ = -1;  // the newest of our chunks the replay took in
   std::chrono::steady_clock::time_point waiting_since_{};  // for the replay, or for a version
   bool waiting_ = false;
-  std::uint64_t probes_ = 0, resent_ = 0, paced_ = 0, refused_identities_ = 0;
+  std::uint64_t probes_ = 0, resent_ = 0, recollected_ = 0, paced_ = 0, refused_identities_ = 0;
 };
 
 }  // namespace ddsrl::actor

@@ -118,6 +118,15 @@ bool NodeLoop::handshake_stalled(const NodeWork& work) {
   return true;
 }
 
+void NodeLoop::fill(NodeWork& work, msg::Status& s) const {
+  work.fill_status(s);
+  if (!checkpointed_) return;
+  Metrics c = wire::counters_of(s);
+  c.push_back({"checkpoint.id", static_cast<double>(checkpoint_id_)});
+  c.push_back({"checkpoint.ok", checkpoint_ok_ ? 1.0 : 0.0});
+  wire::set_counters(c, s);
+}
+
 int NodeLoop::run(NodeWork& work) {
   using Clock = std::chrono::steady_clock;
   const auto checkpoint = [&](std::uint64_t id, const std::string& path) {
@@ -127,15 +136,7 @@ int NodeLoop::run(NodeWork& work) {
     checkpoint_ok_ = why.empty();
     checkpointed_ = true;
   };
-  // The role's counters, and the outcome of the last checkpoint command.
-  const auto fill_all = [&](msg::Status& s) {
-    work.fill_status(s);
-    if (!checkpointed_) return;
-    Metrics c = wire::counters_of(s);
-    c.push_back({"checkpoint.id", static_cast<double>(checkpoint_id_)});
-    c.push_back({"checkpoint.ok", checkpoint_ok_ ? 1.0 : 0.0});
-    wire::set_counters(c, s);
-  };
+  const auto fill_all = [&](msg::Status& s) { fill(work, s); };
   std::uint64_t seen = 0;
   link_.heartbeat(work.state(), fill_all, true);
   while (!core::stop_requested()) {

@@ -141,6 +141,12 @@ class NodeLoop {
   // Why run() ended (kNone while it runs).
   const StopCause& stop_cause() const { return cause_; }
 
+  // Sends `work`'s Status if one is due, as run() does between steps: for work that blocks
+  // inside step() longer than a heartbeat period (a learner waiting in its group's round for a
+  // member that is alive but still gathering its data), so that the launcher does not take it
+  // for a stalled process. Call from the thread that runs run().
+  void heartbeat(NodeWork& work) { link_.heartbeat(work.state(), [&](msg::Status& s) { fill(work, s); }); }
+
   const NodeId& id() const { return link_.id(); }
   // Seconds since the loop was made.
   double seconds() const { return link_.seconds(); }
@@ -152,6 +158,8 @@ class NodeLoop {
  private:
   // Whether run() should give up on this participant (above).
   bool handshake_stalled(const NodeWork& work);
+  // The role's counters, and the outcome of the last checkpoint command.
+  void fill(NodeWork& work, msg::Status& s) const;
 
   Participant& participant_;
   NodeLink link_;

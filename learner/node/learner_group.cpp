@@ -96,6 +96,12 @@ bool LearnerGroup::take() {
       ++refused_;  // another process claims a learner the launcher started
       return;
     }
+    // Alive: any message of a member's life, a heartbeat as much as a part (a member waiting
+    // for its data sends heartbeats, advance(), and is not timed out, combine()).
+    if (const auto member = view_.find(g.index());
+        member != view_.end() && (member->second == 0 || member->second == g.incarnation())) {
+      heard_at_[g.index()] = Clock::now();
+    }
     if (g.members() != 0 && phase_ == Phase::kMember) {
       // Another life of one of our members coordinating a group without us (it restarted and
       // heard none): two groups, two publishers. The one around the lower index goes on; a
@@ -164,6 +170,7 @@ bool LearnerGroup::take() {
 
 void LearnerGroup::drop(std::uint32_t index, const std::string& why) {
   if (index == self_.index || view_.erase(index) == 0) return;
+  heard_at_.erase(index);
   dropped_at_[index] = round_;
   ++dropped_;
   core::log::warn() << "learner " << index << " left the group: " << why << "; " << view_.size() << " member(s) now"
@@ -198,6 +205,7 @@ void LearnerGroup::serve_joiners(const std::function<std::vector<std::uint8_t>()
     }
     view_[index] = incarnation;
     served_at_[index] = Clock::now();
+    heard_at_[index] = Clock::now();
     ++joins_served_;
     core::log::info() << "learner " << index << " (incarnation " << incarnation << ") joins the group at round " << round_
                       << " (" << bytes.size() << " bytes of state)";
@@ -328,13 +336,20 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
       last_sent = now;
       ++resent_;
     }
-    if (now - start >= options_.peer_timeout) {
-      for (std::uint32_t index : missing) {
-        drop(index, "silent for " + std::to_string(seconds(options_.peer_timeout)) + " s in round " + std::to_string(round_));
-      }
-      continue;
+    // Silent: nothing of it since the round started or since its newest message, whichever
+    // is later.
+    bool dropped = false;
+    for (std::uint32_t index : missing) {
+      const auto heard = heard_at_.find(index);
+      const Clock::time_point since = heard == heard_at_.end() ? start : std::max(start, heard->second);
+      if (now - since < options_.peer_timeout) continue;
+      drop(index, "silent for " + std::to_string(seconds(options_.peer_timeout)) + " s (no part of round " +
+                      std::to_string(round_) + ", no heartbeat)");
+      dropped = true;
     }
-    signal_.wait_until(seen_, std::min({now + std::chrono::milliseconds(20), last_sent + kResend, start + options_.peer_timeout}));
+    if (dropped) continue;
+    if (options_.while_waiting) options_.while_waiting();
+    signal_.wait_until(seen_, std::min(now + std::chrono::milliseconds(20), last_sent + kResend));
   }
   wait_ms_ += std::chrono::duration<double, std::milli>(Clock::now() - start).count();
   // The round's members are those with the coordinator's weights; a learner without them is

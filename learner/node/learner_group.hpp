@@ -9,8 +9,11 @@
 //   - A round is one combine() call; its number rises by one in every member alike. Every
 //     member sends its values with the fingerprint of its weights at the update's start and
 //     waits for the coordinator's values and those of every member the coordinator lists.
-//   - A member silent for `peer_timeout` within a round is dropped (its process died, or it
-//     hangs); so is one the coordinator no longer lists. A member whose fingerprint differs
+//   - A member silent for `peer_timeout` while the others wait in a round (neither its part
+//     nor its heartbeat came: its process died, or it hangs) is dropped; so is one the
+//     coordinator no longer lists. One that is alive but not in the round yet, waiting for its
+//     data (an on-policy learner whose actor restarts), is waited for, as one learner waits
+//     for its actors. A member whose fingerprint differs
 //     from the coordinator's is left out of the round; if that is this learner, combine()
 //     throws Expelled: its weights are no longer the group's (a lost part, a dropped member's
 //     values seen by some and not others), and only the group's state makes it a member again.
@@ -27,7 +30,8 @@
 // dies, and the launcher's restart of it joins again with the group's weights.
 //
 // Not thread-safe: one node loop thread calls everything. Blocking: combine() waits for the
-// other members (at most peer_timeout per silent member); advance() never blocks.
+// other members (at most peer_timeout per silent member, as long as a living one needs);
+// advance() never blocks.
 #pragma once
 
 #include <chrono>
@@ -73,6 +77,9 @@ class LearnerGroup final : public GradientSync {
     // Whether (role, index, incarnation) may speak for its learner index (the node's
     // IdentityGate: a second process claiming a listed learner is refused); empty: anyone.
     std::function<bool(const std::string&, std::uint32_t, std::uint32_t)> admit;
+    // Called about every 20 ms while combine() waits for other members (the node's Status
+    // heartbeat: a wait lasts as long as a member alive needs for its data); may be empty.
+    std::function<void()> while_waiting;
   };
 
   // This learner can no longer be a member; the message says why. Its process should exit
@@ -149,6 +156,7 @@ class LearnerGroup final : public GradientSync {
   std::map<std::uint32_t, std::uint32_t> view_;  // member index -> incarnation (0: not heard yet)
   std::map<std::uint32_t, std::uint32_t> joiners_;  // asking to join: index -> incarnation
   std::map<std::uint32_t, Clock::time_point> served_at_;  // when each was last sent the state
+  std::map<std::uint32_t, Clock::time_point> heard_at_;   // each member's newest message (liveness)
   std::map<std::uint32_t, std::uint64_t> dropped_at_;     // the round each member was last dropped in
   static constexpr Clock::duration kServeAgain = std::chrono::seconds(1);
   std::map<std::pair<std::uint64_t, std::uint32_t>, msg::Gradient> inbox_;  // (round, index)

@@ -78,6 +78,7 @@ LearnerNode::LearnerNode(LearnerNodeOptions options)
     g.admit = [this](const std::string& role, std::uint32_t index, std::uint32_t incarnation) {
       return loop_->gate().admit(role, index, incarnation);
     };
+    g.while_waiting = [this] { loop_->heartbeat(*this); };
     if (restored) g.listen = std::chrono::seconds(8);  // a restart: its group is likely running
     group_ = std::make_unique<LearnerGroup>(*participant_, options_.id, g);
     attach_group();
@@ -98,6 +99,12 @@ void LearnerNode::attach_group() {
   const bool attached = rollout_learner_ ? rollout_learner_->set_gradient_sync(group_.get())
                                          : transition_learner_->set_gradient_sync(group_.get());
   if (!attached) throw std::invalid_argument("this algorithm's learner cannot train in a group of learners");
+}
+
+void LearnerNode::begin_group_update() {
+  fingerprint_ = fingerprint();
+  fingerprint_updates_ = updates_;
+  group_->begin_update(fingerprint_);
 }
 
 std::uint64_t LearnerNode::fingerprint() {
@@ -136,9 +143,11 @@ bool LearnerNode::group_member() {
   if (phase != LearnerGroup::Phase::kMember) return false;
   if (!was_member && !adopted) {
     publish();  // a group of its own: its first version, as a learner alone starts
-  } else if (group_->coordinator() && !coordinating_ && was_member) {
-    // A takeover: the version the coordinator before it last published, from this learner
-    // now (an on-policy fleet waits for the next version otherwise).
+  } else if (group_->coordinator() && !coordinating_) {
+    // A takeover, or a joiner with the lowest index (the coordinator's restart): the version
+    // the coordinator before it last published, from this learner now. Its writer is new and
+    // holds nothing, so an actor that starts now would get no weights at all otherwise, and an
+    // on-policy fleet would wait for the next version for good.
     core::log::info() << "coordinating the group of learners from version " << version_;
     publish(false);
   }
@@ -517,7 +526,7 @@ void LearnerNode::rollout_reply(msg::SampleReply& reply) {
   // A group's update is every learner's rollout together: the schedules run as for one
   // learner on all of them (and alike in every member).
   consumed_steps_ += static_cast<std::uint64_t>(rollout_.size()) * static_cast<std::uint64_t>(options_.learners);
-  if (group_) group_->begin_update(fingerprint());
+  if (group_) begin_group_update();
   rollout_learner_->learn(rollout_, progress, metrics_);
   waiting_chunks_.erase(waiting_chunks_.begin(), waiting_chunks_.begin() + static_cast<long>(need));
   updated();
@@ -580,7 +589,7 @@ void LearnerNode::learn_transitions(std::uint64_t batch_id) {
       std::max(1.0, static_cast<double>(options_.problem.total_env_steps) * replay.samples_per_insert /
                         (static_cast<double>(replay.batch_size) * options_.learners));
   const float progress = static_cast<float>(std::min(1.0, static_cast<double>(updates_) / expected_updates));
-  if (group_) group_->begin_update(fingerprint());
+  if (group_) begin_group_update();
   transition_learner_->learn(batch_data_, progress, new_priorities_, metrics_);
   if (replay.prioritized()) {
     // Each shard gets the priorities of its own keys (the parts lie side by side, in shard order).
@@ -681,9 +690,11 @@ void LearnerNode::fill_status(msg::Status& s) {
   }
   if (group_) {
     group_->counters(c);
-    // 48 bits: exact in a Status counter (a double); equal in every member of the group.
-    c.push_back({"weights_fingerprint", static_cast<double>(fingerprint() & ((std::uint64_t{1} << 48) - 1))});
-    c.push_back({"weights_fingerprint_updates", static_cast<double>(updates_)});  // the update it is of
+    // 48 bits: exact in a Status counter (a double); equal in every member of the group. Of
+    // the weights at the start of the latest update: a Status can go out from inside one (a
+    // round's wait), when the weights are half-changed.
+    c.push_back({"weights_fingerprint", static_cast<double>(fingerprint_ & ((std::uint64_t{1} << 48) - 1))});
+    c.push_back({"weights_fingerprint_updates", static_cast<double>(fingerprint_updates_)});  // the updates it is after
   }
   for (const auto& [why, n] : rejected_) c.push_back({"rejected_" + why, static_cast<double>(n)});
   c.insert(c.end(), metrics_.begin(), metrics_.end());

@@ -147,6 +147,8 @@ class LearnerNode final : public core::dds::NodeWork {
   // Hands the current learner to the group for its combinations; throws when it cannot.
   void attach_group();
   std::uint64_t fingerprint();
+  // Before each update of a group member: its fingerprint to the group and the Status.
+  void begin_group_update();
   // Takes the newest snapshot that verifies into the model, the learner and the counters;
   // false when there is none to take.
   bool restore();
@@ -227,6 +229,8 @@ class LearnerNode final : public core::dds::NodeWork {
   // Data-parallel learners.
   std::unique_ptr<LearnerGroup> group_;
   std::vector<float> weights_;  // scratch for fingerprints
+  // The weights' fingerprint before the latest group update, and the updates it is after.
+  std::uint64_t fingerprint_ = 0, fingerprint_updates_ = 0;
   bool coordinating_ = false;   // as of the last step
 };
 

@@ -1,7 +1,7 @@
 // The learner group's protocol over DDS (learner/node/learner_group.hpp), with its members on
 // participants of their own in this process: forming around learner 0, the joiner taking the
 // coordinator's state, exact combinations, a dead member dropped after the peer timeout and
-// its restart joining again, the coordinator's death handing over, a member with other
+// its restart joining again, a living member waiting for its data waited for, the coordinator's death handing over, a member with other
 // weights expelled, values of another length refused, and strangers' messages ignored.
 // (tests/learner/gradient_sync_test.cpp: the group's DQN and PPO updates equal one learner's.)
 #include "learner/node/learner_group.hpp"
@@ -134,6 +134,38 @@ TEST(LearnerGroup, ADeadMemberIsDroppedAndItsRestartJoinsAgain) {
   auto sum = together({&m0, &again}, GradientSync::Op::kSum, {{1.0}, {2.0}});
   EXPECT_EQ(sum[0], std::vector<double>{3.0});
   EXPECT_EQ(sum[1], std::vector<double>{3.0});
+}
+
+TEST(LearnerGroup, ALivingMemberWaitingForItsDataIsWaitedFor) {
+  // An on-policy learner whose actor is restarting has no rollouts for a while: it is between
+  // updates, only advance() runs (heartbeats). The member already in the round must wait for
+  // it rather than time it out: as one learner waits for its actors (a secured fleet's actor
+  // restarts after a 15 s handshake stall, README).
+  Member m0(0, 30), m1(1, 31);
+  ASSERT_TRUE(form({&m0, &m1}, 2));
+  together({&m0, &m1}, GradientSync::Op::kSum, {{1.0}, {1.0}});
+  const auto start = Clock::now();
+  std::vector<double> v0 = {2.0};
+  auto in_round = std::async(std::launch::async, [&] { m0.group.combine(GradientSync::Op::kSum, v0); });
+  const auto late = start + 3 * fast().peer_timeout;  // 2.4 s, three peer timeouts
+  while (Clock::now() < late) {
+    ASSERT_EQ(m1.advance(), LearnerGroup::Phase::kMember);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // the member's loop, polling
+  }
+  std::vector<double> v1 = {3.0};
+  m1.group.combine(GradientSync::Op::kSum, v1);
+  in_round.get();
+  EXPECT_EQ(v0, std::vector<double>{5.0}) << "the round had both members' values";
+  EXPECT_EQ(v1, std::vector<double>{5.0});
+  EXPECT_EQ(m0.counter("group.dropped"), 0);
+  EXPECT_EQ(m0.group.members(), 2);
+  // Once it stops answering altogether (no heartbeat either), it is dropped after the timeout.
+  const auto quiet = Clock::now();
+  std::vector<double> v = {4.0};
+  m0.group.combine(GradientSync::Op::kSum, v);
+  EXPECT_GE(Clock::now() - quiet, fast().peer_timeout);
+  EXPECT_EQ(v, std::vector<double>{4.0});
+  EXPECT_EQ(m0.counter("group.dropped"), 1);
 }
 
 TEST(LearnerGroup, OfThreeTheTwoLivingGoOnTogether) {

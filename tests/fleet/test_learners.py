@@ -12,13 +12,19 @@ update, the lowest-index learner publishing.
                         learners' parts of their batches
   test_learner_killed   the coordinator (learner 0) of two DQN learners SIGKILLed mid-run: its
                         restart joins again with the group's state, versions keep rising, 475
+  test_learner_killed_ppo  the same with PPO: the restart, coordinating again, publishes at once
+                        and the actors collect again the rollouts the dead life took; 475
   test_learner_stalled  the coordinator SIGSTOPped: learner 1 drops it after the peer timeout,
                         takes over and publishes versions past it; the launcher kills the stalled
                         process, whose restart joins; 475
   test_learners_refused a2c, a batch or minibatch that does not split, actors that do not split,
-                        more than 8, a stall bound within the peer timeout, and (not yet
-                        supported) observation or reward normalization and --security: refused
-                        before anything starts, naming the keys
+                        more than 8, and (not yet
+                        supported) observation or reward normalization: refused before anything
+                        starts, naming the keys
+  test_learners_actor_stalled  PPO, actor-1 SIGSTOPped until the launcher restarts it: learner 1,
+                        short of its rollouts, is waited for (its heartbeats come), not dropped;
+                        nobody restarts; 475
+  test_learners_secured a secured PPO fleet of 2 learners: one group, 475
 
 Each test has its own domain and partition (tests/fleet/conftest.py) and waits on conditions
 with deadlines. By hand:
@@ -118,18 +124,25 @@ def learner_pid(f, k):
     return pids[0]
 
 
-def long_dqn_group(launch, name, wait_for):
-    f = launch(name, "cartpole_dqn.yaml", "--actors", "4", "--set", "fleet.learners=2",
-               "--set", "eval.after=20000", "--set", "eval.every=5000", "--set", "eval.episodes=10",
+def long_group(launch, name, wait_for, config="cartpole_dqn.yaml", updates=2000):
+    """A 2-learner fleet that evaluates only from 20 k (DQN) or 40 k (PPO) env steps on: there is
+    time to hurt it before it could stop; returned once the group made `updates` updates."""
+    after = "20000" if "dqn" in config else "40000"
+    f = launch(name, config, "--actors", "4", "--set", "fleet.learners=2",
+               "--set", f"eval.after={after}", "--set", "eval.every=5000", "--set", "eval.episodes=10",
                "--set", "stop.env_steps=300000")
     f.wait_ready()
 
     def learner(k):
         return f.status().get(f"learner-{k}", {}).get("counters", {})
 
-    wait_for(lambda: learner(0).get("updates", 0) >= 2000 and learner(1).get("group", {}).get("members") == 2, 120,
-             "the group of 2 learners to make 2000 updates")
+    wait_for(lambda: learner(0).get("updates", 0) >= updates and learner(1).get("group", {}).get("members") == 2, 120,
+             f"the group of 2 learners to make {updates} updates")
     return f, learner
+
+
+def long_dqn_group(launch, name, wait_for):
+    return long_group(launch, name, wait_for)
 
 
 def finish_after_loss(f, before):
@@ -157,6 +170,25 @@ def test_learner_killed(launch, wait_for):
 
 
 @pytest.mark.timeout(330)
+def test_learner_killed_ppo(launch, wait_for):
+    # On-policy: the actors wait for a version after each rollout. The coordinator's restart
+    # joins with learner 1's state and, the lowest index, coordinates again: it publishes at once
+    # (its new writer holds nothing: a restarted actor would have no weights), and the rollouts
+    # the dead life had taken are collected again by their actors (no version for 10 s).
+    f, learner = long_group(launch, "learner-kill-ppo", wait_for, "cartpole_ppo.yaml", updates=3)
+    before = max(policy_versions(f) or [0])
+    os.kill(learner_pid(f, 0), signal.SIGKILL)
+    wait_for(lambda: "joined the group of" in logs(f, "learner.log"), 60, "the restarted learner 0 to join the group")
+    code = f.finish(300)
+    print(json.dumps(f.summary))
+    assert code == 0 and f.summary.get("target_reached") is True, \
+        f"the PPO run reaches 475 after losing its coordinator (exit {code}: {f.summary.get('reason')})"
+    check_group(f)
+    assert f.summary["policy_version"] > before + 10, \
+        f"versions rose past {before}, the newest at the loss: {f.summary['policy_version']}"
+
+
+@pytest.mark.timeout(330)
 def test_learner_stalled(launch, wait_for):
     # Learner 0 (the coordinator) stops answering: after the peer timeout learner 1 drops it,
     # coordinates and publishes; the launcher kills the stalled process and its restart joins.
@@ -180,8 +212,7 @@ def test_learner_stalled(launch, wait_for):
     ("cartpole_ppo.yaml", ["fleet.learners=4", "fleet.actors=6"], "fleet.actors 6 is not a multiple of fleet.learners 4"),
     ("cartpole_dqn.yaml", ["fleet.learners=9"], "learners"),
     ("cartpole_ppo.yaml", ["fleet.learners=2", "policy.normalize_obs=true"], "policy.normalize_obs or policy.normalize_reward"),
-    ("cartpole_dqn.yaml", ["fleet.learners=2", "fleet.stall_seconds=4"], "fleet.stall_seconds must exceed 5"),
-], ids=["a2c", "batch", "minibatch", "actors", "too_many", "normalize", "stall_seconds"])
+], ids=["a2c", "batch", "minibatch", "actors", "too_many", "normalize"])
 def test_learners_refused(ddsrl, configs, tmp_path, domain, config, settings, message):
     sets = [a for s in settings for a in ("--set", s)]
     out = subprocess.run([ddsrl, "launch", os.path.join(configs, config), *sets,
@@ -192,14 +223,49 @@ def test_learners_refused(ddsrl, configs, tmp_path, domain, config, settings, me
     assert not os.path.exists(tmp_path / "r" / "learner.log"), "nothing started"
 
 
-def test_learners_refused_with_security(ddsrl, configs, tmp_path, domain):
-    # Not supported yet (README, Data-parallel learners): refused before anything starts.
+@pytest.mark.timeout(330)
+def test_learners_actor_stalled(launch, wait_for):
+    """Learner 1 of two PPO learners trains on actors 1 and 3: actor-1 SIGSTOPped leaves it without
+    a rollout until the launcher's stall bound (10 s) kills and restarts the actor, while learner 0
+    waits in the round. A member alive (heartbeats) but waiting for its data is waited for, as one
+    learner waits for its actors; nobody is dropped, the group goes on as one and learns."""
+    f = launch("learners-actor-stall", "cartpole_ppo.yaml", "--actors", "4", "--set", "fleet.learners=2",
+               "--set", "eval.after=40000", "--set", "stop.env_steps=300000")
+    f.wait_ready()
+    learner = lambda k: f.status().get(f"learner-{k}", {}).get("counters", {})
+    wait_for(lambda: learner(0).get("updates", 0) >= 3 and learner(1).get("group", {}).get("members") == 2, 120,
+             "the group of 2 PPO learners to make 3 updates")
+    actor = [p for p in f.pids((b"actor",)) if b"--index\x001\x00" in open(f"/proc/{p}/cmdline", "rb").read()]
+    assert len(actor) == 1, f"one process of actor 1: {actor}"
+    os.kill(actor[0], signal.SIGSTOP)
+    code = f.finish(300)
+    print(json.dumps(f.summary))
+    assert code == 0 and f.summary.get("target_reached") is True, \
+        f"the group learns past the stall (exit {code}: {f.summary.get('reason')}, eval {f.summary.get('eval_mean')})"
+    assert f.summary.get("stalls", 0) >= 1 and f.summary["restarts"]["actor"] >= 1, \
+        f"the launcher killed and restarted the stalled actor: {f.summary.get('stalls')} {f.summary['restarts']}"
+    assert f.summary["restarts"]["learner"] == 0, f"no learner restarted: {f.summary['restarts']}"
+    check_group(f)
+    g0 = f.processes["learner-0"]["counters"]["group"]
+    assert g0["wait_ms"] > 5000, f"learner 0 waited in rounds longer than the 5 s peer timeout: {g0}"
+    for k in range(2):
+        g = f.processes[f"learner-{k}"]["counters"]["group"]
+        assert g["dropped"] == 0, f"learner-{k} dropped a living member waiting for its rollouts: {g}"
+    text = logs(f, "learner.log") + logs(f, "learner-1.log")
+    assert "left the group" not in text and "leaves its group" not in text, "the group stayed one"
+
+
+@pytest.mark.timeout(300)
+def test_learners_secured(launch, ddsrl, tmp_path):
+    """A secured CartPole PPO fleet of 2 learners (DDS Security on every topic, the group's too)
+    trains as one group and reaches 475. It trains at least to 40 k env steps, so the group's rounds
+    run under security for a while after both joined (a handshake stall, README "Security", can
+    delay a process's start by 15 s)."""
     keys = tmp_path / "keys"
     init = subprocess.run([ddsrl, "security", "init", str(keys)], capture_output=True, text=True, timeout=120)
     assert init.returncode == 0, init.stderr
-    out = subprocess.run([ddsrl, "launch", os.path.join(configs, "cartpole_ppo.yaml"), "--set", "fleet.learners=2",
-                          "--security", str(keys), "--run-dir", str(tmp_path / "r"), "--domain", str(domain)],
-                         capture_output=True, text=True, timeout=60)
-    assert out.returncode != 0, "refused"
-    assert "fleet.learners 2 with --security is not supported yet" in out.stderr, out.stderr
-    assert not os.path.exists(tmp_path / "r" / "learner.log"), "nothing started"
+    f = learn_with_learners(launch, "learners-secured", "cartpole_ppo.yaml", "--security", str(keys),
+                            "--set", "eval.after=40000", "--set", "stop.env_steps=300000")
+    l0, l1 = check_group(f)
+    assert l0["group"]["round"] > 1000 and "joined the group of" in logs(f, "learner-1.log"), \
+        f"learner 1 joined and the group made rounds: {l0['group']}"
