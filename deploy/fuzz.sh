@@ -12,7 +12,7 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 seconds="${1:-60}"
 build="${2:-${DDSRL_FUZZ_BUILD_DIR:-$root/build-fuzz}}"
-targets=(policy_file snapshot_file config env_trace experience sample_reply parameters control priorities learner_state)
+targets=(policy_file snapshot_file config env_trace experience sample_reply parameters control priorities learner_state gradient)
 cxx="${CXX:-clang++-14}"
 command -v "$cxx" >/dev/null || { echo "fuzz: no $cxx (Debian: apt-get install clang-14)" >&2; exit 1; }
 

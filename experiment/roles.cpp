@@ -126,6 +126,7 @@ actor::ActorNodeOptions actor_options(const RunConfig& c, const FleetArgs& a) {
   o.max_policy_lag = c.fleet.max_policy_lag;
   o.pacing_window = c.fleet.pacing_window;
   o.pacing_timeout = c.fleet.pacing_timeout;
+  o.recollect_after = c.fleet.learners > 1 ? 10.0 : 0.0;  // as the learner's "no update for 10 s"
   o.replay_shards = c.fleet.replay_shards;
   return o;
 }

@@ -59,15 +59,17 @@ ddsrl_test(table_snapshot_test SOURCES replay/table_snapshot_test.cpp LIBS ddsrl
 # themselves need -DDDSRL_FUZZ=ON and clang (deploy/fuzz.sh). fuzz_seeds rewrites the generated
 # seeds of the corpus: build/tests/fuzz_seeds tests/fuzz/corpus.
 set(DDSRL_FUZZ_TARGETS policy_file snapshot_file config env_trace experience sample_reply parameters control priorities
-    learner_state)
-# The four intakes that live in upper floors are compiled in from their own files, so that the
+    learner_state gradient)
+# The five intakes that live in upper floors are compiled in from their own files, so that the
 # fuzz build (every file under the sanitizers, deploy/fuzz.sh, in CI) compiles the layers the
 # targets reach and not the whole tree: about 40% less to build. Each file needs only the
 # libraries linked here (experiment/run_config.cpp: learner's registry and envs;
-# launcher/fleet_status.cpp and monitor/fleet_view.cpp: core/dds; evaluation/env_trace.cpp: envs).
+# launcher/fleet_status.cpp and monitor/fleet_view.cpp: core/dds; evaluation/env_trace.cpp: envs;
+# learner/node/group_round.cpp: the generated types).
 add_library(fuzz_entries STATIC fuzz/fuzz_targets.cpp fuzz/fuzz_wire_targets.cpp
             ${PROJECT_SOURCE_DIR}/experiment/run_config.cpp ${PROJECT_SOURCE_DIR}/launcher/fleet_status.cpp
-            ${PROJECT_SOURCE_DIR}/monitor/fleet_view.cpp ${PROJECT_SOURCE_DIR}/evaluation/env_trace.cpp)
+            ${PROJECT_SOURCE_DIR}/monitor/fleet_view.cpp ${PROJECT_SOURCE_DIR}/evaluation/env_trace.cpp
+            ${PROJECT_SOURCE_DIR}/learner/node/group_round.cpp)
 target_include_directories(fuzz_entries PUBLIC ${DDSRL_INCLUDE_ROOT})
 target_link_libraries(fuzz_entries PUBLIC ddsrl_learner ddsrl_envs ddsrl_replay ddsrl_transport)
 ddsrl_test(fuzz_regression_test SOURCES fuzz/fuzz_regression_test.cpp LIBS fuzz_entries)
@@ -203,11 +205,11 @@ ddsrl_pytest(fleet_learners_dqn fleet/test_learners.py "test_learners_dqn" 330 D
 ddsrl_pytest(fleet_learners_ppo fleet/test_learners.py "test_learners_ppo" 330 DOMAIN 171)
 ddsrl_pytest(fleet_learner_killed fleet/test_learners.py "test_learner_killed" 360 DOMAIN 172)
 ddsrl_pytest(fleet_learner_stalled fleet/test_learners.py "test_learner_stalled" 360 DOMAIN 174)
-ddsrl_pytest(fleet_learner_killed_ppo fleet/test_learners.py "test_learner_killed_ppo" 360 DOMAIN 178)
+ddsrl_pytest(fleet_learner_killed_ppo fleet/test_learners.py "test_learner_killed_ppo" 390 DOMAIN 178)
 ddsrl_pytest(fleet_learners_refused fleet/test_learners.py "test_learners_refused" 120 DOMAIN 173)
 ddsrl_pytest(fleet_learners_shards fleet/test_learners.py "test_learners_with_shards" 330 DOMAIN 175)
-ddsrl_pytest(fleet_learners_secured fleet/test_learners.py "test_learners_secured" 300 DOMAIN 176)
-ddsrl_pytest(fleet_learners_actor_stalled fleet/test_learners.py "test_learners_actor_stalled" 330 DOMAIN 177)
+ddsrl_pytest(fleet_learners_secured fleet/test_learners.py "test_learners_secured" 390 DOMAIN 176)
+ddsrl_pytest(fleet_learners_actor_stalled fleet/test_learners.py "test_learners_actor_stalled" 390 DOMAIN 177)
 
 # A fleet across three network namespaces over UDP, and the same through a lossy transport.
 ddsrl_pytest(fleet_netns fleet/test_netns.py "test_netns_fleet" 500 DOMAIN 116)

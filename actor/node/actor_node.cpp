@@ -187,7 +187,8 @@ bool ActorNode::may_collect() {
   }
   // Taken in, and still no version long after: another on this version (the same weights, so
   // still on-policy) in place of the one its learner lost.
-  if (taken_ == static_cast<std::int64_t>(chunk_number_) - 1 && now - taken_moved_ >= kVersionLostAfter) {
+  if (o_.recollect_after > 0 && taken_ == static_cast<std::int64_t>(chunk_number_) - 1 &&
+      now - taken_moved_ >= std::chrono::duration<double>(o_.recollect_after)) {
     ++recollected_;
     chunks_at_version_ = static_cast<std::uint64_t>(o_.max_policy_lag);
     return true;

@@ -14,7 +14,7 @@
 // nothing has been taken for pacing_timeout seconds (the chunks in flight were lost), the actor
 // sends one more; an on-policy actor whose last chunk was lost collects another on the same
 // version instead of waiting for a version that cannot come, and so does one whose last chunk
-// was taken in but no version came for kVersionLostAfter (the learner that took it may have
+// was taken in but no version came for recollect_after (the learner that took it may have
 // died with it: a member of a learner group, whose restart joins with the group's state, and
 // the others wait for its part of the update).
 //
@@ -65,6 +65,11 @@ struct ActorNodeOptions {
   int max_policy_lag = 0;  // rollouts: chunks beyond the first on one version
   int pacing_window = 8;   // chunks beyond the replay's newest; 0: no pacing
   double pacing_timeout = 1.0;
+  // Rollouts: seconds after our last chunk was taken in with no new version before another is
+  // collected on the same one (0: never). For a learner group (fleet.learners > 1), whose member
+  // may die with rollouts it had taken while the others wait for its part of the update; one
+  // learner publishes a new version itself when no update came for 10 s (learner/node).
+  double recollect_after = 0;
   std::size_t resend_chunks = 4096;  // the resend buffer's bound, in chunks
   // Replay shards (core/replay_shards.hpp): with more than one, the actor's experience goes to
   // shard core::shard_of(index, replay_shards) alone, and only that shard's ReplayProgress
@@ -123,9 +128,6 @@ class ActorNode final : public core::dds::NodeWork {
   std::int64_t durable_ = -1;
   std::int64_t resync_until_ = -1;  // after a resend: the newest chunk sent before it; -1 none
   std::chrono::steady_clock::time_point taken_moved_{};
-  // As the learner's "no update for 10 s" (learner/node): far beyond a version's round trip,
-  // so a fleet that is only slow never gets a second chunk of a version from it.
-  static constexpr std::chrono::seconds kVersionLostAfter{10};
   std::uint64_t replay_restarts_ = 0, chunks_sent_again_ = 0, overflow_ = 0;
   bool have_weights_ = false;
   core::dds::wire::ParametersOrder order_;  // of the weights in use

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/log.hpp"
+#include "learner/node/group_round.hpp"
 
 namespace ddsrl::learner {
 namespace {
@@ -96,10 +97,14 @@ bool LearnerGroup::take() {
       ++refused_;  // another process claims a learner the launcher started
       return;
     }
-    // Alive: any message of a member's life, a heartbeat as much as a part (a member waiting
-    // for its data sends heartbeats, advance(), and is not timed out, combine()).
+    // Alive as our member: any message of a member's life that lists us, a heartbeat as much as
+    // a part (a member waiting for its data sends heartbeats, advance(), and is not timed out,
+    // combine()). Not a joiner's hello (members 0: served, it has not taken its state yet, and
+    // is timed out and served again), nor a member that has dropped us and goes on alone (timed
+    // out, it is a stranger whose group the rival rule below settles).
     if (const auto member = view_.find(g.index());
-        member != view_.end() && (member->second == 0 || member->second == g.incarnation())) {
+        member != view_.end() && (member->second == 0 || member->second == g.incarnation()) &&
+        (g.members() & bit(self_.index))) {
       heard_at_[g.index()] = Clock::now();
     }
     if (g.members() != 0 && phase_ == Phase::kMember) {
@@ -337,15 +342,21 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
       ++resent_;
     }
     // Silent: nothing of it since the round started or since its newest message, whichever
-    // is later.
+    // is later. Absent: alive, but not in this round for `absent_timeout` (its data never
+    // comes): the group does not wait for good.
     bool dropped = false;
     for (std::uint32_t index : missing) {
       const auto heard = heard_at_.find(index);
       const Clock::time_point since = heard == heard_at_.end() ? start : std::max(start, heard->second);
-      if (now - since < options_.peer_timeout) continue;
-      drop(index, "silent for " + std::to_string(seconds(options_.peer_timeout)) + " s (no part of round " +
-                      std::to_string(round_) + ", no heartbeat)");
-      dropped = true;
+      if (now - since >= options_.peer_timeout) {
+        drop(index, "silent for " + std::to_string(seconds(options_.peer_timeout)) + " s (no part of round " +
+                        std::to_string(round_) + ", no heartbeat)");
+        dropped = true;
+      } else if (now - start >= options_.absent_timeout) {
+        drop(index, "alive but absent from round " + std::to_string(round_) + " for " +
+                        std::to_string(seconds(options_.absent_timeout)) + " s");
+        dropped = true;
+      }
     }
     if (dropped) continue;
     if (options_.while_waiting) options_.while_waiting();
@@ -360,41 +371,21 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
     throw Expelled("this learner's weights differ from those of learner " + std::to_string(c) +
                    ", the group's coordinator, at round " + std::to_string(round_));
   }
-  std::vector<std::uint32_t> left_out;
-  result_.assign(values.size(), 0.0);
-  std::size_t parts = 0;
-  for (const auto& [index, incarnation] : view_) {  // in index order: the same sums in every member
-    const msg::Gradient* g = index == self_.index ? nullptr : message(index);
-    if (g != nullptr) {
-      if (g->weights_hash() != reference) {
-        left_out.push_back(index);
-        continue;
-      }
-      const std::size_t n = g->floats().size() + g->values().size();
-      if (g->op() != static_cast<std::uint8_t>(op) || n != values.size() || (!g->floats().empty() && !g->values().empty())) {
-        throw std::runtime_error("learner " + std::to_string(index) + " combined " + std::to_string(n) +
-                                 " values with operation " + std::to_string(g->op()) + " in round " +
-                                 std::to_string(round_) + ", this learner " + std::to_string(values.size()) +
-                                 " with operation " + std::to_string(static_cast<int>(op)) +
-                                 ": the learners' updates differ");
-      }
-    }
-    const bool single = g != nullptr && !g->floats().empty();
-    for (std::size_t i = 0; i < values.size(); ++i) {
-      const double v = g == nullptr ? values[i] : single ? static_cast<double>(g->floats()[i]) : g->values()[i];
-      result_[i] = parts == 0 ? v : op == Op::kMax ? std::max(result_[i], v) : result_[i] + v;
-    }
-    ++parts;
-  }
-  if (op == Op::kMean) {
-    for (double& v : result_) v /= static_cast<double>(parts);
-  }
+  std::vector<RoundPart> parts;
+  for (const auto& [index, incarnation] : view_) parts.push_back({index, index == self_.index ? nullptr : message(index)});
+  const RoundOutcome outcome = combine_round(op, values, fingerprint_, c, parts, result_);
+  if (!outcome.expelled.empty()) throw Expelled(outcome.expelled + " (round " + std::to_string(round_) + ")");
   std::copy(result_.begin(), result_.end(), values.begin());
   completed_ = round_;
-  left_out_ += left_out.size();
-  // The coordinator's weights are the group's: a member with others must join again.
+  left_out_ += outcome.other_weights.size();
+  malformed_ += outcome.malformed.size();
+  nonfinite_ += outcome.nonfinite.size();
+  // The coordinator's weights and update are the group's: a member with others must join again.
   if (c == self_.index) {
-    for (std::uint32_t index : left_out) drop(index, "its weights differ from this learner's");
+    for (std::uint32_t index : outcome.other_weights) drop(index, "its weights differ from this learner's");
+    for (std::uint32_t index : outcome.malformed) {
+      drop(index, "its part of round " + std::to_string(round_) + " is not of this learner's operation and length");
+    }
   }
   std::erase_if(inbox_, [&](const auto& m) { return m.first.first <= round_; });
 }
@@ -406,6 +397,8 @@ void LearnerGroup::counters(core::Metrics& out) const {
   out.push_back({"group.dropped", static_cast<double>(dropped_)});
   out.push_back({"group.joins_served", static_cast<double>(joins_served_)});
   out.push_back({"group.left_out", static_cast<double>(left_out_)});
+  out.push_back({"group.malformed", static_cast<double>(malformed_)});
+  out.push_back({"group.nonfinite", static_cast<double>(nonfinite_)});
   out.push_back({"group.ignored", static_cast<double>(ignored_)});
   out.push_back({"group.resent", static_cast<double>(resent_)});
   out.push_back({"group.refused", static_cast<double>(refused_)});

@@ -11,9 +11,10 @@
 //     waits for the coordinator's values and those of every member the coordinator lists.
 //   - A member silent for `peer_timeout` while the others wait in a round (neither its part
 //     nor its heartbeat came: its process died, or it hangs) is dropped; so is one the
-//     coordinator no longer lists. One that is alive but not in the round yet, waiting for its
-//     data (an on-policy learner whose actor restarts), is waited for, as one learner waits
-//     for its actors. A member whose fingerprint differs
+//     coordinator no longer lists. One that is alive (its messages list us) but not in the
+//     round yet, waiting for its data (an on-policy learner whose actor restarts), is waited
+//     for, as one learner waits for its actors, up to `absent_timeout`. A member whose
+//     fingerprint differs
 //     from the coordinator's is left out of the round; if that is this learner, combine()
 //     throws Expelled: its weights are no longer the group's (a lost part, a dropped member's
 //     values seen by some and not others), and only the group's state makes it a member again.
@@ -67,6 +68,10 @@ class LearnerGroup final : public GradientSync {
   struct Options {
     int learners = 2;  // L: learner indices 0 .. L - 1 may be members
     Clock::duration peer_timeout = std::chrono::seconds(5);
+    // A member alive (its heartbeats come) but not in a round this long is dropped all the same:
+    // longer than an actor's restart after a secured start's 15 s handshake stall, or the
+    // launcher's stall bound (10 s) and a restart, for which the group waits.
+    Clock::duration absent_timeout = std::chrono::seconds(60);
     // Learner 0 forms a group of its own after hearing none for this long; a restarted one
     // (its node restored a snapshot) listens longer, for the running group it was one of is
     // found only once discovery has matched it anew (Fast DDS's endpoint discovery can take a
@@ -112,8 +117,11 @@ class LearnerGroup final : public GradientSync {
   // the update's rounds carry.
   void begin_update(std::uint64_t fingerprint) { fingerprint_ = fingerprint; }
 
-  // GradientSync. Throws Expelled (above), and std::runtime_error when a member combines
-  // another operation or length in the same round (a defect: the members' updates differ).
+  // GradientSync, the arithmetic in group_round.hpp. Throws Expelled (above), also when the
+  // coordinator's part is of another operation or length than this learner's (this learner's
+  // update is not the group's). A member's part of another operation or length, or with a value
+  // that is not finite, is left out of the round (group.malformed, group.nonfinite); the
+  // coordinator drops a malformed one's sender, which then joins again.
   void combine(Op op, std::span<double> values) override;
 
   // Whether this learner publishes the run's Parameters: it is a member and the lowest index
@@ -166,7 +174,8 @@ class LearnerGroup final : public GradientSync {
   static constexpr std::size_t kSentKept = 4;
   std::vector<double> result_;
   // Status.
-  std::uint64_t dropped_ = 0, joins_served_ = 0, left_out_ = 0, ignored_ = 0, resent_ = 0, refused_ = 0;
+  std::uint64_t dropped_ = 0, joins_served_ = 0, left_out_ = 0, malformed_ = 0, nonfinite_ = 0, ignored_ = 0, resent_ = 0,
+                refused_ = 0;
   static constexpr Clock::duration kResend = std::chrono::milliseconds(200);  // a part not answered this long
   double wait_ms_ = 0;  // in combine(), waiting for the others
 };

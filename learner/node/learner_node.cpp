@@ -104,6 +104,7 @@ void LearnerNode::attach_group() {
 void LearnerNode::begin_group_update() {
   fingerprint_ = fingerprint();
   fingerprint_updates_ = updates_;
+  updating_ = true;
   group_->begin_update(fingerprint_);
 }
 
@@ -625,6 +626,7 @@ std::string LearnerNode::batch_problem(const core::ModelLayout& layout, const co
 }
 
 void LearnerNode::updated() {
+  updating_ = false;
   ++updates_;
   last_update_ = Clock::now();
   if (updates_ % static_cast<std::uint64_t>(options_.publish_every) == 0) publish();
@@ -690,9 +692,13 @@ void LearnerNode::fill_status(msg::Status& s) {
   }
   if (group_) {
     group_->counters(c);
-    // 48 bits: exact in a Status counter (a double); equal in every member of the group. Of
-    // the weights at the start of the latest update: a Status can go out from inside one (a
-    // round's wait), when the weights are half-changed.
+    // 48 bits: exact in a Status counter (a double); equal in every member of the group. A
+    // Status can go out from inside an update (a round's wait), when the weights are
+    // half-changed: then it is of the weights at the update's start.
+    if (!updating_) {
+      fingerprint_ = fingerprint();
+      fingerprint_updates_ = updates_;
+    }
     c.push_back({"weights_fingerprint", static_cast<double>(fingerprint_ & ((std::uint64_t{1} << 48) - 1))});
     c.push_back({"weights_fingerprint_updates", static_cast<double>(fingerprint_updates_)});  // the updates it is after
   }

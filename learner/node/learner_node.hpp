@@ -229,8 +229,10 @@ class LearnerNode final : public core::dds::NodeWork {
   // Data-parallel learners.
   std::unique_ptr<LearnerGroup> group_;
   std::vector<float> weights_;  // scratch for fingerprints
-  // The weights' fingerprint before the latest group update, and the updates it is after.
+  // The weights' fingerprint for the Status, and the updates it is after; while updating_,
+  // of the weights at the update's start.
   std::uint64_t fingerprint_ = 0, fingerprint_updates_ = 0;
+  bool updating_ = false;
   bool coordinating_ = false;   // as of the last step
 };
 

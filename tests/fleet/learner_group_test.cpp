@@ -2,7 +2,8 @@
 // participants of their own in this process: forming around learner 0, the joiner taking the
 // coordinator's state, exact combinations, a dead member dropped after the peer timeout and
 // its restart joining again, a living member waiting for its data waited for, the coordinator's death handing over, a member with other
-// weights expelled, values of another length refused, and strangers' messages ignored.
+// weights expelled, a member of another length left out and expelled, parts not finite left
+// out by every member, and strangers' messages ignored.
 // (tests/learner/gradient_sync_test.cpp: the group's DQN and PPO updates equal one learner's.)
 #include "learner/node/learner_group.hpp"
 
@@ -223,18 +224,40 @@ TEST(LearnerGroup, AMemberWithOtherWeightsIsExpelled) {
   EXPECT_EQ(m0.counter("group.left_out"), 1);
 }
 
-TEST(LearnerGroup, ValuesOfAnotherLengthAreADefectNamed) {
+TEST(LearnerGroup, AMemberOfAnotherLengthIsLeftOutAndExpelled) {
+  // Another length (or operation) in one round: that member's update is not the group's. The
+  // coordinator leaves its part out and drops it; the member, whose part is not the
+  // coordinator's, is expelled (its restart joins with the group's state). Nobody else exits.
   Member m0(0, 50), m1(1, 51);
   ASSERT_TRUE(form({&m0, &m1}, 2));
   std::vector<double> a = {1.0, 2.0, 3.0}, b = {1.0, 2.0};
   auto other = std::async(std::launch::async, [&] { m1.group.combine(GradientSync::Op::kSum, b); });
+  m0.group.combine(GradientSync::Op::kSum, a);
+  EXPECT_EQ(a, (std::vector<double>{1.0, 2.0, 3.0})) << "the round has the coordinator's values only";
+  EXPECT_EQ(m0.counter("group.malformed"), 1);
+  EXPECT_EQ(m0.counter("group.dropped"), 1);
+  EXPECT_EQ(m0.group.members(), 1);
   try {
-    m0.group.combine(GradientSync::Op::kSum, a);
-    ADD_FAILURE() << "combined 3 values with 2";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("learner 1 combined 2 values"), std::string::npos) << e.what();
+    other.get();
+    ADD_FAILURE() << "learner 1 combined 2 values with the coordinator's 3";
+  } catch (const LearnerGroup::Expelled& e) {
+    EXPECT_NE(std::string(e.what()).find("combined 3 values"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(other.get(), std::runtime_error);
+}
+
+TEST(LearnerGroup, APartWithAValueNotFiniteIsLeftOutByEveryMember) {
+  // A NaN or infinity would poison every member's weights: every member leaves that part out,
+  // its own included, so that all make the same update of the finite parts.
+  Member m0(0, 60), m1(1, 61);
+  ASSERT_TRUE(form({&m0, &m1}, 2));
+  auto mean = together({&m0, &m1}, GradientSync::Op::kMean, {{1.0, 2.0}, {NAN, 4.0}});
+  EXPECT_EQ(mean[0], (std::vector<double>{1.0, 2.0}));
+  EXPECT_EQ(mean[1], mean[0]);
+  EXPECT_EQ(m0.counter("group.nonfinite"), 1);
+  EXPECT_EQ(m1.counter("group.nonfinite"), 1);
+  auto none = together({&m0, &m1}, GradientSync::Op::kSum, {{INFINITY}, {NAN}});
+  EXPECT_TRUE(std::isnan(none[0][0]) && std::isnan(none[1][0])) << "no finite part: NaN in every member";
+  EXPECT_EQ(m0.group.members(), 2) << "a part not finite is no reason to drop its member";
 }
 
 TEST(LearnerGroup, OfTwoGroupsTheOneAroundTheHigherIndexLeaves) {

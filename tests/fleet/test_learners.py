@@ -169,7 +169,7 @@ def test_learner_killed(launch, wait_for):
     assert f.processes["learner-1"]["counters"]["group"]["dropped"] >= 1, "learner 1 dropped the dead life"
 
 
-@pytest.mark.timeout(330)
+@pytest.mark.timeout(360)
 def test_learner_killed_ppo(launch, wait_for):
     # On-policy: the actors wait for a version after each rollout. The coordinator's restart
     # joins with learner 1's state and, the lowest index, coordinates again: it publishes at once
@@ -184,6 +184,8 @@ def test_learner_killed_ppo(launch, wait_for):
     assert code == 0 and f.summary.get("target_reached") is True, \
         f"the PPO run reaches 475 after losing its coordinator (exit {code}: {f.summary.get('reason')})"
     check_group(f)
+    assert "coordinating the group of learners from version" in logs(f, "learner.log") + logs(f, "learner-1.log"), \
+        "the new coordinator (learner 1 on the takeover, or learner 0's restart on joining) published at once"
     assert f.summary["policy_version"] > before + 10, \
         f"versions rose past {before}, the newest at the loss: {f.summary['policy_version']}"
 
@@ -223,7 +225,7 @@ def test_learners_refused(ddsrl, configs, tmp_path, domain, config, settings, me
     assert not os.path.exists(tmp_path / "r" / "learner.log"), "nothing started"
 
 
-@pytest.mark.timeout(330)
+@pytest.mark.timeout(360)
 def test_learners_actor_stalled(launch, wait_for):
     """Learner 1 of two PPO learners trains on actors 1 and 3: actor-1 SIGSTOPped leaves it without
     a rollout until the launcher's stall bound (10 s) kills and restarts the actor, while learner 0
@@ -255,7 +257,7 @@ def test_learners_actor_stalled(launch, wait_for):
     assert "left the group" not in text and "leaves its group" not in text, "the group stayed one"
 
 
-@pytest.mark.timeout(300)
+@pytest.mark.timeout(360)
 def test_learners_secured(launch, ddsrl, tmp_path):
     """A secured CartPole PPO fleet of 2 learners (DDS Security on every topic, the group's too)
     trains as one group and reaches 475. It trains at least to 40 k env steps, so the group's rounds

@@ -166,7 +166,7 @@ const std::vector<Target>& targets() {
       {"policy_file", fuzz_policy_file}, {"snapshot_file", fuzz_snapshot_file}, {"config", fuzz_config},
       {"env_trace", fuzz_env_trace},     {"experience", fuzz_experience},       {"sample_reply", fuzz_sample_reply},
       {"parameters", fuzz_parameters},   {"control", fuzz_control},             {"priorities", fuzz_priorities},
-      {"learner_state", fuzz_learner_state},
+      {"learner_state", fuzz_learner_state}, {"gradient", fuzz_gradient},
   };
   return t;
 }

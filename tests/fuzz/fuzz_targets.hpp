@@ -54,6 +54,7 @@ int fuzz_parameters(const std::uint8_t* data, std::size_t size);
 int fuzz_control(const std::uint8_t* data, std::size_t size);
 int fuzz_priorities(const std::uint8_t* data, std::size_t size);
 int fuzz_learner_state(const std::uint8_t* data, std::size_t size);
+int fuzz_gradient(const std::uint8_t* data, std::size_t size);
 
 void expect_servable(const std::vector<core::SampledItem>& batch);
 

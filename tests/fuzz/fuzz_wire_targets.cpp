@@ -18,6 +18,7 @@
 #include "core/io/snapshot_file.hpp"
 #include "learner/algorithm.hpp"
 #include "learner/learner_snapshot.hpp"
+#include "learner/node/group_round.hpp"
 #include "fuzz_targets.hpp"
 #include "idl/ddsrlPubSubTypes.h"
 #include "launcher/fleet_status.hpp"
@@ -239,6 +240,34 @@ int fuzz_learner_state(const std::uint8_t* data, std::size_t size) {
   return 0;
 }
 
+int fuzz_gradient(const std::uint8_t* data, std::size_t size) {
+  if (size < 1) return 0;
+  msg::Gradient m;
+  if (!deserialize<msg::GradientPubSubType>(data + 1, size - 1, m)) return 0;
+  // What a member does with another's part of a round (learner/node/learner_group.cpp ->
+  // combine_round): combined with its own values, the sender as the coordinator or as another
+  // member, of the same weights or not. Byte 0: own length (bits 0-2), whether the sender
+  // coordinates (3), the operation (4-5), whether the fingerprints agree (6).
+  const std::size_t n = data[0] & 7;
+  std::vector<double> own(n);
+  for (std::size_t i = 0; i < n; ++i) own[i] = 0.5 * static_cast<double>(i) - 1.0;
+  const bool sender_coordinates = (data[0] & 8) != 0;
+  const auto op = static_cast<learner::GradientSync::Op>(((data[0] >> 4) & 3) % 3);
+  const std::uint64_t own_fingerprint = (data[0] & 64) != 0 ? m.weights_hash() : m.weights_hash() ^ 1;
+  // In index order: the sender is learner 1; this learner 2 when the sender coordinates, else 0.
+  const std::uint32_t self = sender_coordinates ? 2 : 0;
+  std::vector<learner::RoundPart> parts = {{1, &m}};
+  parts.insert(sender_coordinates ? parts.end() : parts.begin(), learner::RoundPart{self, nullptr});
+  std::vector<double> result;
+  const learner::RoundOutcome out =
+      learner::combine_round(op, own, own_fingerprint, sender_coordinates ? 1 : self, parts, result);
+  if (!out.expelled.empty()) return 0;
+  // Our own values are finite: they are in the result, whatever the other part was.
+  if (result.size() != n || out.combined < 1 || out.combined > 2) std::abort();
+  if (out.combined == 1 && op != learner::GradientSync::Op::kMax && n > 0 && result != own) std::abort();
+  return 0;
+}
+
 int fuzz_control(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;
   const std::uint8_t* body = data + 1;
@@ -399,6 +428,27 @@ std::vector<std::vector<std::uint8_t>> wire_seeds(const char* target) {
       s.snapshot(learner::encode_learner_snapshot({}, *m, rollout.get(), transition.get()));
       seeds.push_back(serialize<msg::LearnerStatePubSubType>(s, sel));
     }
+  } else if (t == "gradient") {
+    // A member's parts as they go out: single precision, double precision, a hello.
+    msg::Gradient g;
+    g.run(kRun);
+    g.role("learner");
+    g.index(1);
+    g.incarnation(3);
+    g.round(12);
+    g.members(3);
+    g.op(1);
+    g.weights_hash(0x1234);
+    g.floats({0.25f, -1.5f, 3.0f});
+    seeds.push_back(serialize<msg::GradientPubSubType>(g, 3 | 64));
+    g.floats({});
+    g.values({0.1, -0.2, 1e-300, 7.0});
+    g.op(0);
+    seeds.push_back(serialize<msg::GradientPubSubType>(g, 4 | 8 | 64));
+    g.values({});
+    g.op(3);
+    g.members(0);
+    seeds.push_back(serialize<msg::GradientPubSubType>(g, 0));
   } else if (t == "priorities") {
     for (std::uint8_t s = 0; s < 2; ++s) {
       msg::Priorities p;
