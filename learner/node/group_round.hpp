@@ -1,6 +1,7 @@
 // How a member of a learner group (learner_group.hpp) combines one round's parts into the
-// round's result. Pure (no DDS): every member runs it on the same parts, in the same order, and
-// gets the same bits; and the parts' intake can be fuzzed without a participant.
+// round's result. Pure (no DDS): every member that runs it on the same parts, in the same order,
+// gets the same bits (which parts: learner_group's membership, which follows the coordinator's
+// list); and the parts' intake can be fuzzed without a participant.
 #pragma once
 
 #include <cstdint>

@@ -97,14 +97,16 @@ bool LearnerGroup::take() {
       ++refused_;  // another process claims a learner the launcher started
       return;
     }
-    // Alive as our member: any message of a member's life that lists us, a heartbeat as much as
-    // a part (a member waiting for its data sends heartbeats, advance(), and is not timed out,
-    // combine()). Not a joiner's hello (members 0: served, it has not taken its state yet, and
-    // is timed out and served again), nor a member that has dropped us and goes on alone (timed
-    // out, it is a stranger whose group the rival rule below settles).
+    // Alive as our member: any message of a member's life whose list has another of our
+    // members (us, or one we know and it does not yet know us: we joined since it last heard
+    // its coordinator), a heartbeat as much as a part (a member waiting for its data sends
+    // heartbeats, advance(), and is not timed out, combine()). Not a joiner's hello (members
+    // 0: served, it has not taken its state yet, and is timed out and served again), nor a
+    // member that has dropped us and goes on alone (timed out, it is a stranger whose group
+    // the rival rule below settles).
     if (const auto member = view_.find(g.index());
         member != view_.end() && (member->second == 0 || member->second == g.incarnation()) &&
-        (g.members() & bit(self_.index))) {
+        (g.members() & mask() & ~bit(g.index())) != 0) {
       heard_at_[g.index()] = Clock::now();
     }
     if (g.members() != 0 && phase_ == Phase::kMember) {
@@ -343,7 +345,8 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
     }
     // Silent: nothing of it since the round started or since its newest message, whichever
     // is later. Absent: alive, but not in this round for `absent_timeout` (its data never
-    // comes): the group does not wait for good.
+    // comes): the group does not wait for good; the coordinator alone decides that (the
+    // members' rounds start at different times), and says so at once (below).
     bool dropped = false;
     for (std::uint32_t index : missing) {
       const auto heard = heard_at_.find(index);
@@ -352,11 +355,18 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
         drop(index, "silent for " + std::to_string(seconds(options_.peer_timeout)) + " s (no part of round " +
                         std::to_string(round_) + ", no heartbeat)");
         dropped = true;
-      } else if (now - start >= options_.absent_timeout) {
+      } else if (c == self_.index && now - start >= options_.absent_timeout) {
         drop(index, "alive but absent from round " + std::to_string(round_) + " for " +
                         std::to_string(seconds(options_.absent_timeout)) + " s");
         dropped = true;
       }
+    }
+    if (dropped && coordinator_index() == self_.index) {
+      // Our part again with the round's members as they are now: a member still waiting for
+      // one we dropped drops it too and combines the same parts as we do.
+      sent_.back().members(mask());
+      gradients_->write(sent_.back(), Clock::now() + std::chrono::seconds(1));
+      last_sent = Clock::now();
     }
     if (dropped) continue;
     if (options_.while_waiting) options_.while_waiting();

@@ -31,8 +31,8 @@
 // dies, and the launcher's restart of it joins again with the group's weights.
 //
 // Not thread-safe: one node loop thread calls everything. Blocking: combine() waits for the
-// other members (at most peer_timeout per silent member, as long as a living one needs);
-// advance() never blocks.
+// other members (at most peer_timeout per silent member, at most absent_timeout for a living
+// one); advance() never blocks.
 #pragma once
 
 #include <chrono>

@@ -1,7 +1,8 @@
 // The learner group's protocol over DDS (learner/node/learner_group.hpp), with its members on
 // participants of their own in this process: forming around learner 0, the joiner taking the
 // coordinator's state, exact combinations, a dead member dropped after the peer timeout and
-// its restart joining again, a living member waiting for its data waited for, the coordinator's death handing over, a member with other
+// its restart joining again, a living member waiting for its data waited for (by a joiner it does not know yet too), the
+// coordinator's death handing over, a member with other
 // weights expelled, a member of another length left out and expelled, parts not finite left
 // out by every member, and strangers' messages ignored.
 // (tests/learner/gradient_sync_test.cpp: the group's DQN and PPO updates equal one learner's.)
@@ -167,6 +168,43 @@ TEST(LearnerGroup, ALivingMemberWaitingForItsDataIsWaitedFor) {
   EXPECT_GE(Clock::now() - quiet, fast().peer_timeout);
   EXPECT_EQ(v, std::vector<double>{4.0});
   EXPECT_EQ(m0.counter("group.dropped"), 1);
+}
+
+TEST(LearnerGroup, AJoinerWaitsForAMemberThatDoesNotKnowItYet) {
+  // Learner 2 joins a running group of 0 and 1 while 1 is between updates, waiting for its data:
+  // 1 learns of 2 only from the coordinator's next round, so its heartbeats do not list 2 yet.
+  // They list the coordinator, a member 2 knows: 2 must take them as 1's life and wait, as the
+  // coordinator does; timing 1 out would make 2 combine other parts than 0 and 1.
+  LearnerGroup::Options three = fast();
+  three.learners = 3;
+  Member m0(0, 90, three), m1(1, 91, three);
+  ASSERT_TRUE(form({&m0, &m1}, 2));
+  Member m2(2, 92, three);
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (!(m2.advance() == LearnerGroup::Phase::kMember && m0.group.members() == 3) && Clock::now() < deadline) {
+    m0.advance();
+    m1.advance();
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // polling a condition, with a deadline
+  }
+  ASSERT_EQ(m2.group.members(), 3);
+  ASSERT_EQ(m1.group.members(), 2) << "learner 1 has not heard of learner 2 yet";
+  std::vector<double> v0 = {1.0}, v2 = {4.0};
+  auto r0 = std::async(std::launch::async, [&] { m0.group.combine(GradientSync::Op::kSum, v0); });
+  auto r2 = std::async(std::launch::async, [&] { m2.group.combine(GradientSync::Op::kSum, v2); });
+  const auto late = Clock::now() + 3 * three.peer_timeout;
+  while (Clock::now() < late) {
+    m1.advance();  // alive, between updates
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::vector<double> v1 = {2.0};
+  m1.group.combine(GradientSync::Op::kSum, v1);
+  r0.get();
+  r2.get();
+  EXPECT_EQ(v0, std::vector<double>{7.0});
+  EXPECT_EQ(v1, std::vector<double>{7.0});
+  EXPECT_EQ(v2, std::vector<double>{7.0}) << "the joiner combined the same parts";
+  EXPECT_EQ(m2.counter("group.dropped"), 0);
+  EXPECT_EQ(m0.counter("group.dropped"), 0);
 }
 
 TEST(LearnerGroup, OfThreeTheTwoLivingGoOnTogether) {
