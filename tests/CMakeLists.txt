@@ -209,6 +209,7 @@ ddsrl_pytest(fleet_learner_killed_ppo fleet/test_learners.py "test_learner_kille
 ddsrl_pytest(fleet_learners_refused fleet/test_learners.py "test_learners_refused" 120 DOMAIN 173)
 ddsrl_pytest(fleet_learners_shards fleet/test_learners.py "test_learners_with_shards" 330 DOMAIN 175)
 ddsrl_pytest(fleet_learners_secured fleet/test_learners.py "test_learners_secured" 390 DOMAIN 176)
+ddsrl_pytest(fleet_learners_secured_dqn_refused fleet/test_learners.py "test_learners_secured_dqn_refused" 180 DOMAIN 179)
 ddsrl_pytest(fleet_learners_actor_stalled fleet/test_learners.py "test_learners_actor_stalled" 390 DOMAIN 177)
 
 # A fleet across three network namespaces over UDP, and the same through a lossy transport.

@@ -25,6 +25,7 @@ update, the lowest-index learner publishing.
                         short of its rollouts, is waited for (its heartbeats come), not dropped;
                         nobody restarts; 475
   test_learners_secured a secured PPO fleet of 2 learners: one group, 475
+  test_learners_secured_dqn_refused  a secured DQN group: refused (not supported yet)
 
 Each test has its own domain and partition (tests/fleet/conftest.py) and waits on conditions
 with deadlines. By hand:
@@ -271,3 +272,18 @@ def test_learners_secured(launch, ddsrl, tmp_path):
     l0, l1 = check_group(f)
     assert l0["group"]["round"] > 1000 and "joined the group of" in logs(f, "learner-1.log"), \
         f"learner 1 joined and the group made rounds: {l0['group']}"
+
+
+def test_learners_secured_dqn_refused(ddsrl, configs, tmp_path, domain):
+    # Not supported yet (README, Data-parallel learners: a secured DQN group stopped for good after
+    # a learner's restart): refused before anything starts, naming what is supported.
+    keys = tmp_path / "keys"
+    init = subprocess.run([ddsrl, "security", "init", str(keys)], capture_output=True, text=True, timeout=120)
+    assert init.returncode == 0, init.stderr
+    out = subprocess.run([ddsrl, "launch", os.path.join(configs, "cartpole_dqn.yaml"), "--set", "fleet.learners=2",
+                          "--security", str(keys), "--run-dir", str(tmp_path / "r"), "--domain", str(domain)],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode != 0, "refused"
+    assert "fleet.learners 2 with --security and algorithm dqn is not supported yet" in out.stderr, out.stderr
+    assert "on-policy groups (ppo) are supported" in out.stderr, out.stderr
+    assert not os.path.exists(tmp_path / "r" / "learner.log"), "nothing started"
