@@ -79,7 +79,7 @@ int run_imitate(const TrainArgs& args) {
 
 struct EvalArgs {
   std::string checkpoint;
-  std::string controller;                // instead of a checkpoint: zero | lqr | demo | ilqr | mpc
+  std::string controller;                // instead of a checkpoint: zero | lqr | demo | ilqr | mpc | dp
   std::string env;                       // with --controller
   std::vector<std::string> env_options;  // with --controller
   int horizon = 0;                       // ilqr, mpc: steps planned (0: the controller's default)

@@ -6,6 +6,7 @@
 
 #include "envs/lqr.hpp"
 #include "envs/registry.hpp"
+#include "evaluation/grid_dp_controller.hpp"
 #include "evaluation/ilqr_controller.hpp"
 #include "evaluation/mpc_controller.hpp"
 
@@ -85,7 +86,7 @@ Controller demo_controller(envs::Env& env) {
 }
 
 const std::vector<std::string>& controller_names() {
-  static const std::vector<std::string> names = {"zero", "lqr", "demo", "ilqr", "mpc"};
+  static const std::vector<std::string> names = {"zero", "lqr", "demo", "ilqr", "mpc", "dp"};
   return names;
 }
 
@@ -119,6 +120,12 @@ Controller make_controller(const std::string& name, envs::Env& env, const Contro
     auto mpc = std::make_shared<MpcController>(twin(), options.horizon, options.warm_start);
     return {"MPC (receding-horizon iLQR, H = " + std::to_string(mpc->horizon()) + ")",
             [mpc, &env](std::span<const float>, std::int64_t&, std::vector<float>& c) { mpc->act(env, c); }};
+  }
+  if (name == "dp") {
+    auto dp = std::make_shared<GridDpController>(twin());
+    return {"dynamic programming on a " + std::to_string(dp->options().angles) + " x " +
+                std::to_string(dp->options().speeds) + " grid",
+            [dp, &env](std::span<const float>, std::int64_t&, std::vector<float>& c) { dp->act(env, c); }};
   }
   std::string known;
   for (const std::string& n : controller_names()) known += (known.empty() ? "" : ", ") + n;

@@ -1,5 +1,6 @@
 // Reference controllers, no learning: the demo's classical feedback laws from the observation,
-// the full-state LQR, and trajectory optimization on the environment's own model (iLQR, MPC).
+// the full-state LQR, trajectory optimization on the environment's own model (iLQR, MPC) and
+// dynamic programming on a grid (Pendulum-v1).
 // They show each environment is solvable, and give a return to hold learners against; the
 // imitation learners take them as experts.
 #pragma once
@@ -38,9 +39,10 @@ const std::vector<std::string>& controller_names();
 
 // The controller `name` for `env` (an instance of options.env_id with options.env_options; it
 // must outlive the controller): "zero" (zero action, or the first for a discrete space), "lqr"
-// (ReactionDiffusion-v0, CartDoublePole-v0), "demo" (demo_controller), "ilqr" (ilqr_controller.hpp)
-// or "mpc" (mpc_controller.hpp). Throws std::invalid_argument for an unknown name and
-// envs::EnvError for a controller the environment does not support, naming both.
+// (ReactionDiffusion-v0, CartDoublePole-v0), "demo" (demo_controller), "ilqr" (ilqr_controller.hpp),
+// "mpc" (mpc_controller.hpp) or "dp" (Pendulum-v1, grid_dp_controller.hpp). Throws
+// std::invalid_argument for an unknown name and envs::EnvError for a controller the
+// environment does not support, naming both.
 Controller make_controller(const std::string& name, envs::Env& env, const ControllerOptions& options);
 
 }  // namespace ddsrl::evaluation

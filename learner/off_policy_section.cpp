@@ -45,4 +45,16 @@ std::unique_ptr<core::SquashedPolicy> make_squashed_policy(const Problem& p, boo
   return std::make_unique<core::SquashedPolicy>(std::move(s), seed);
 }
 
+void zero_action_bias(core::nn::Mlp<float>& actor, int action_dim) {
+  const int head = actor.layers() - 1;
+  for (int l = 0; l < head; ++l) actor.bias(l).setZero();
+  actor.bias(head).head(action_dim).setZero();
+}
+
+void drop_action_bias(const core::nn::Mlp<float>& actor, int action_dim, Eigen::VectorXf& grad) {
+  const int head = actor.layers() - 1;
+  for (int l = 0; l < head; ++l) grad.segment(actor.bias_offset(l), actor.spec().sizes[l + 1]).setZero();
+  grad.segment(actor.bias_offset(head), action_dim).setZero();
+}
+
 }  // namespace ddsrl::learner

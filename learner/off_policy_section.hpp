@@ -26,4 +26,16 @@ core::ReplaySpec read_replay_section(core::ConfigNode& section, core::ReplaySpec
 std::unique_ptr<core::SquashedPolicy> make_squashed_policy(const Problem& problem, bool stochastic, bool scale_obs,
                                                            const char* name, std::uint64_t seed);
 
+// `action_bias: false` (sac, td3): the actor's mean (the first action_dim outputs of its head)
+// has no bias, nor has any hidden layer, so a zero network input maps to the centre of the
+// action box, as a linear state feedback a = K s does (a ReLU or tanh network without biases
+// maps 0 to 0). For regulation problems (ReactionDiffusion-v0), where any bias is a steady
+// offset that the critics' small errors near the origin do not undo. SAC's log std keeps its
+// bias. The biases are held at zero rather than removed, so the network and its files stay
+// those of core::SquashedPolicy: zero_action_bias() sets them at the learner's construction,
+// drop_action_bias() zeroes their gradient before every optimizer step (Adam then leaves them
+// at exactly zero).
+void zero_action_bias(core::nn::Mlp<float>& actor, int action_dim);
+void drop_action_bias(const core::nn::Mlp<float>& actor, int action_dim, Eigen::VectorXf& grad);
+
 }  // namespace ddsrl::learner

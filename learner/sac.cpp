@@ -84,7 +84,9 @@ Sac::Sac(core::SquashedPolicy& policy, SacConfig config, std::uint64_t seed)
                    nn::Adam(critics_.q(1).num_params(), {config_.learning_rate})},
       alpha_adam_(1, {config_.learning_rate}),
       alpha_param_(1),
-      alpha_grad_(1) {}
+      alpha_grad_(1) {
+  if (!config_.action_bias) zero_action_bias(policy_.net(), policy_.spec().action_dim);
+}
 
 SacStats Sac::update(const core::TransitionBatch& batch, float progress, std::vector<double>& priorities) {
   const SacConfig& c = config_;
@@ -115,6 +117,7 @@ SacStats Sac::update(const core::TransitionBatch& batch, float progress, std::ve
   fill_noise();
   actor_grad_.setZero(actor.num_params());
   stats.actor_loss = losses_.actor_loss(actor, critics_, batch.obs, eps_, alpha, actor_grad_, log_prob_);
+  if (!c.action_bias) drop_action_bias(actor, a, actor_grad_);
   actor_adam_.step(policy_.net().params(), actor_grad_);
   stats.mean_log_prob = log_prob_.mean();
 
@@ -261,6 +264,7 @@ std::unique_ptr<Algorithm> configure_sac(core::ConfigNode& q) {
   l.reward_scale = static_cast<float>(q.number("reward_scale", l.reward_scale, 1e-9, 1e9));
   for (long h : q.integers("critic_hidden", {}, 1, 1 << 16)) l.critic_hidden.push_back(static_cast<int>(h));
   l.critic_activation = nn::activation_from_string(q.choice("critic_activation", "relu", {"relu", "tanh"}));
+  l.action_bias = q.flag("action_bias", l.action_bias);
   l.per_beta_start = static_cast<float>(q.number("per_beta_start", l.per_beta_start, 0, 1));
   s.scale_obs = q.flag("scale_obs", s.scale_obs);
   core::ReplaySpec defaults;

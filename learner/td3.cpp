@@ -66,7 +66,12 @@ Td3::Td3(core::SquashedPolicy& policy, Td3Config config, std::uint64_t seed)
                rng_),
       actor_adam_(policy.net().num_params(), {config_.learning_rate}),
       critic_adam_{nn::Adam(critics_.q(0).num_params(), {config_.learning_rate}),
-                   nn::Adam(critics_.q(1).num_params(), {config_.learning_rate})} {}
+                   nn::Adam(critics_.q(1).num_params(), {config_.learning_rate})} {
+  if (!config_.action_bias) {
+    zero_action_bias(policy_.net(), policy_.spec().action_dim);
+    zero_action_bias(target_actor_, policy_.spec().action_dim);
+  }
+}
 
 Td3Stats Td3::update(const core::TransitionBatch& batch, float progress, std::vector<double>& priorities) {
   const Td3Config& c = config_;
@@ -93,6 +98,7 @@ Td3Stats Td3::update(const core::TransitionBatch& batch, float progress, std::ve
   if (updates_ % c.policy_delay == 0) {
     actor_grad_.setZero(policy_.net().num_params());
     last_actor_loss_ = losses_.actor_loss(policy_.net(), critics_, batch.obs, actor_grad_);
+    if (!c.action_bias) drop_action_bias(policy_.net(), a, actor_grad_);
     actor_adam_.step(policy_.net().params(), actor_grad_);
     critics_.polyak(c.tau);
     target_actor_.params() = c.tau * policy_.net().params() + (1.0f - c.tau) * target_actor_.params();
@@ -207,6 +213,7 @@ std::unique_ptr<Algorithm> configure_td3(core::ConfigNode& q) {
   l.reward_scale = static_cast<float>(q.number("reward_scale", l.reward_scale, 1e-9, 1e9));
   for (long h : q.integers("critic_hidden", {}, 1, 1 << 16)) l.critic_hidden.push_back(static_cast<int>(h));
   l.critic_activation = nn::activation_from_string(q.choice("critic_activation", "relu", {"relu", "tanh"}));
+  l.action_bias = q.flag("action_bias", l.action_bias);
   l.per_beta_start = static_cast<float>(q.number("per_beta_start", l.per_beta_start, 0, 1));
   s.scale_obs = q.flag("scale_obs", s.scale_obs);
   core::ActingSpec& a = s.acting;

@@ -76,6 +76,8 @@ struct Td3Config {
                                      // size Adam's steps can fit
   std::vector<int> critic_hidden;    // empty: as the actor (policy.hidden)
   core::nn::Activation critic_activation = core::nn::Activation::kRelu;
+  bool action_bias = true;           // false: no bias on the actor's output nor its hidden layers
+                                     // (off_policy_section.hpp)
   float per_beta_start = 0.4f;       // importance-weight exponent (prioritized tables), annealed to 1
   float priority_epsilon = 1e-6f;    // added to |TD error| for new priorities
 };

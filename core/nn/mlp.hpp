@@ -69,6 +69,8 @@ class Mlp {
   ConstMatrixMap weight(int layer) const;
   Eigen::Map<Vector> bias(int layer);
   Eigen::Map<const Vector> bias(int layer) const;
+  // Where bias(layer) starts in params(), and so in a gradient of num_params() values.
+  Eigen::Index bias_offset(int layer) const { return offsets_[static_cast<std::size_t>(layer)].bias; }
 
   // Orthogonal weights (Saxe et al., 2014) scaled by gains[layer], zero biases: the
   // initialization of the PPO/A2C implementation details (Huang et al., 2022). `gains` has one

@@ -39,9 +39,13 @@ ROWS = [  # preset, env, algorithm, budget, target
     ("pendulum_trpo_100k", "Pendulum-v1", "TRPO", 100_000, -175),
 ]
 # The reference controllers of `ddsrl eval --controller` for an environment, where they exist:
-# Pendulum-v1's MPC plans on the environment itself, so it bounds what a policy can reach on the
-# very episodes a seed is judged on (their initial states vary the mean of 20 by tens).
-REFERENCE = {"Pendulum-v1": ["demo", "mpc"], "ReactionDiffusion-v0": ["lqr"], "CartDoublePole-v0": ["lqr"]}
+# Pendulum-v1's dp is its optimal control to within a grid's resolution, so it bounds what a
+# policy can reach on the very episodes a seed is judged on (their initial states vary the mean
+# of 20 by tens); MPC plans on the environment itself but can end in a local optimum.
+REFERENCE = {"Pendulum-v1": ["demo", "mpc", "dp"], "ReactionDiffusion-v0": ["lqr"], "CartDoublePole-v0": ["lqr"]}
+# Where the target is a cost relative to a controller's (returns are negated costs there): the
+# per-seed ratio of the policy's cost to the controller's on the same episodes, and its median.
+COST_RATIO = {"ReactionDiffusion-v0": "lqr"}
 
 
 def reference_on_training_episodes(ddsrl, controller, env, seed):
@@ -84,6 +88,10 @@ def main():
             for controller in REFERENCE[env]:
                 returns = [reference_on_training_episodes(a.ddsrl, controller, env, seed) for seed in seeds]
                 cells.append(f"{controller}: " + ", ".join(f"{m:.1f}" for m in returns))
+                if COST_RATIO.get(env) == controller:
+                    ratios = [m / r for m, r in zip(means, returns)]
+                    cells.append(f"cost / {controller}'s: " + ", ".join(f"{x:.2f}" for x in ratios) +
+                                 f" (median {statistics.median(ratios):.2f})")
             reference = "; ".join(cells)
         print(f"| {env} | {algo} | {budget // 1000}k | {target if target is not None else 'see README'} | "
               f"{', '.join(f'{m:.1f}' for m in means)} | {statistics.median(means):.1f} | "

@@ -4,8 +4,11 @@
 # saturated; the temperature rose to 14), a replay of 50k so that those episodes leave it, a
 # linear actor (the problem is linear-quadratic: a linear map of the sensors cloned from the
 # LQR controller costs 1.2 times the LQR's) with [64, 64] critics, a quarter gradient step per
-# env step. It still ends at a biased equilibrium (constant actions of 2-5 holding a
-# steady profile), see the README's "Continuous control" section.
+# env step, and no bias on the actor's mean (action_bias: false): with one, SAC ended at a biased
+# equilibrium (constant actions of 2-5 holding a steady non-zero profile, 15-29 times the LQR's
+# cost, action cost alone about 0.01 * 8 * 3^2 per step); without it the zero profile is the
+# closed loop's only equilibrium (1.4-1.9 times the LQR's cost), see the README's "Continuous
+# control" section.
 env: ReactionDiffusion-v0
 algorithm: sac
 seed: 1
@@ -28,3 +31,4 @@ sac:
   buffer_size: 50000
   learning_starts: 256
   samples_per_insert: 64
+  action_bias: false

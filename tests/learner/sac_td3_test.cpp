@@ -396,6 +396,58 @@ TEST(Td3, LearnsAContinuousBandit) {
   EXPECT_NEAR(deterministic_action(p), 0.6f, 0.1f);
 }
 
+// action_bias: false holds the mean's and the hidden layers' biases at exactly zero (set at the
+// learner's construction, never moved), so a zero input acts at the box's centre; SAC's log std
+// keeps its bias, and the default moves every bias.
+TEST(SacTd3, WithoutActionBiasAZeroInputActsAtTheCentre) {
+  for (const bool stochastic : {true, false}) {
+    for (const bool action_bias : {true, false}) {
+      SCOPED_TRACE(std::string(stochastic ? "sac" : "td3") + (action_bias ? ", with bias" : ", without"));
+      core::SquashedPolicy p = bandit_policy(stochastic, 21);
+      core::nn::Mlp<float>& net = p.net();
+      for (int l = 0; l < net.layers(); ++l) net.bias(l).setConstant(0.25f);  // as a restored policy's
+      std::unique_ptr<learner::TransitionLearner> method;
+      if (stochastic) {
+        learner::SacConfig c;
+        c.learning_rate = 3e-3f;
+        c.action_bias = action_bias;
+        method = std::make_unique<learner::Sac>(p, c, 22);
+      } else {
+        learner::Td3Config c;
+        c.learning_rate = 3e-3f;
+        c.policy_delay = 1;
+        c.action_bias = action_bias;
+        method = std::make_unique<learner::Td3>(p, c, 22);
+      }
+      const Eigen::VectorXf before = net.params();
+      std::mt19937_64 rng(23);
+      std::vector<double> priorities;
+      core::Metrics metrics;
+      for (int i = 0; i < 300; ++i) method->learn(bandit_batch(64, rng), 0.5f, priorities, metrics);
+      const int head = net.layers() - 1;
+      for (int l = 0; l < head; ++l) {
+        if (action_bias) {
+          EXPECT_NE(net.bias(l), before.segment(net.bias_offset(l), net.bias(l).size())) << "layer " << l;
+        } else {
+          EXPECT_TRUE(net.bias(l).isZero(0.0f)) << "layer " << l << ": " << net.bias(l).transpose();
+        }
+      }
+      EXPECT_EQ(net.bias(head)[0] == 0.0f, !action_bias) << net.bias(head)[0];
+      if (stochastic) {
+        EXPECT_NE(net.bias(head)[1], 0.25f) << "the log std keeps a bias that learns";
+      }
+      std::vector<int> d;
+      Eigen::MatrixXf a;
+      p.act_deterministic(Eigen::MatrixXf::Zero(1, 1), d, a);
+      if (!action_bias) {
+        EXPECT_EQ(a(0, 0), 0.0f) << "a zero observation acts at the centre of [-2, 2]";
+      }
+      // The bandit's best action is still learned from its (constant, non-zero) observation.
+      EXPECT_NEAR(deterministic_action(p), 0.6f, 0.3f);
+    }
+  }
+}
+
 TEST(SacTd3, RefuseTheWrongPolicy) {
   core::SquashedPolicy deterministic = bandit_policy(false, 1), stochastic = bandit_policy(true, 1);
   EXPECT_THROW(learner::Sac(deterministic, {}, 1), std::invalid_argument);
@@ -431,6 +483,12 @@ TEST(SacTd3Config, ReadsTheEntropyTemperatureAndRefusesNonsense) {
   EXPECT_THROW(configure("sac", "sac: {reward_scale: .nan}"), core::ConfigError);
   EXPECT_THROW(configure("sac", "sac: {critic_hidden: [64, -1]}"), core::ConfigError);
   EXPECT_THROW(configure("sac", "sac: {unknown_key: 1}"), core::ConfigError);
+  EXPECT_NO_THROW(configure("sac", "sac: {action_bias: false}"));
+  EXPECT_NO_THROW(configure("td3", "td3: {action_bias: true}"));
+  for (const char* bad : {"2", "maybe", "[]", "''"}) {
+    EXPECT_THROW(configure("sac", std::string("sac: {action_bias: ") + bad + "}"), core::ConfigError) << bad;
+    EXPECT_THROW(configure("td3", std::string("td3: {action_bias: ") + bad + "}"), core::ConfigError) << bad;
+  }
 }
 
 TEST(SacTd3Config, DeclareTheirReplayAndExploration) {
