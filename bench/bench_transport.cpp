@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -24,6 +25,7 @@
 #include "core/dds/participant.hpp"
 #include "core/dds/raw_pair.hpp"
 #include "core/dds/wire.hpp"
+#include "core/log.hpp"
 #include "core/model.hpp"
 #include "core/signals.hpp"
 #include "experiment/roles.hpp"
@@ -113,40 +115,61 @@ int run_writer(const TransportArgs& a) {
     core::dds::RawExperienceWriter w(a.qos, a.domain, a.run);
     publish_for(w);
   } else {
-    core::dds::Participant p(participant_options(a, a.run, "bench-writer", "actor"));
-    auto w = p.writer<msg::Experience>(core::dds::profile::kExperienceWriter);
-    // Paced as an actor paces itself (actor/node): at most `pace` chunks beyond the newest the
-    // replay says it took in (ReplayProgress).
-    core::dds::Signal signal;
-    std::unique_ptr<core::dds::Reader<msg::ReplayProgress>> progress;
-    if (a.pace > 0) progress = p.reader<msg::ReplayProgress>(core::dds::profile::kStatusReader, &signal);
-    struct Adapter {
-      const TransportArgs& a;
-      core::dds::Writer<msg::Experience>& w;
-      core::dds::Reader<msg::ReplayProgress>* progress;
-      core::dds::Signal& signal;
-      std::int64_t taken = -1;
-      std::uint64_t seen = 0;
-      bool wait_for_reader(Clock::time_point d) { return w.wait_for_matched(1, d); }
-      bool write(const msg::Experience& c, Clock::time_point d) {
-        while (progress != nullptr) {
-          msg::ReplayProgress m;
-          while (progress->take(m)) {
-            for (const core::ChunkHeader& h : core::dds::wire::positions_of(m)) {
-              if (h.actor == static_cast<std::uint32_t>(a.index) && h.incarnation == 1) {
-                taken = std::max(taken, static_cast<std::int64_t>(h.chunk_number));
+    // With security, a writer whose handshake with the replay Fast DDS 2.9 left open (README,
+    // "Security") never matches; only a new participant gets past it, so it makes one, as
+    // `ddsrl control` does (twice at most). It starts late then, and says so (late_writers).
+    for (int rebuilds = 0;; ++rebuilds) {
+      core::dds::Participant p(participant_options(a, a.run, "bench-writer", "actor"));
+      auto w = p.writer<msg::Experience>(core::dds::profile::kExperienceWriter);
+      if (!a.security.empty() && rebuilds < 2) {
+        const auto deadline = Clock::now() + std::chrono::seconds(30);
+        bool stalled = false;
+        while (!w->wait_for_matched(1, std::min(deadline, Clock::now() + std::chrono::milliseconds(100))) &&
+               Clock::now() < deadline && !core::stop_requested()) {
+          const std::vector<std::string> open = p.stalled_handshakes(std::chrono::seconds(5));
+          if (!open.empty()) {
+            core::log::warn() << "the DDS Security handshake with " << open.front()
+                              << " has been open for 5 s (Fast DDS 2.9 stalls so now and then): a new participant";
+            stalled = true;
+            break;
+          }
+        }
+        if (stalled) continue;
+      }
+      // Paced as an actor paces itself (actor/node): at most `pace` chunks beyond the newest the
+      // replay says it took in (ReplayProgress).
+      core::dds::Signal signal;
+      std::unique_ptr<core::dds::Reader<msg::ReplayProgress>> progress;
+      if (a.pace > 0) progress = p.reader<msg::ReplayProgress>(core::dds::profile::kStatusReader, &signal);
+      struct Adapter {
+        const TransportArgs& a;
+        core::dds::Writer<msg::Experience>& w;
+        core::dds::Reader<msg::ReplayProgress>* progress;
+        core::dds::Signal& signal;
+        std::int64_t taken = -1;
+        std::uint64_t seen = 0;
+        bool wait_for_reader(Clock::time_point d) { return w.wait_for_matched(1, d); }
+        bool write(const msg::Experience& c, Clock::time_point d) {
+          while (progress != nullptr) {
+            msg::ReplayProgress m;
+            while (progress->take(m)) {
+              for (const core::ChunkHeader& h : core::dds::wire::positions_of(m)) {
+                if (h.actor == static_cast<std::uint32_t>(a.index) && h.incarnation == 1) {
+                  taken = std::max(taken, static_cast<std::int64_t>(h.chunk_number));
+                }
               }
             }
+            if (static_cast<std::int64_t>(c.chunk_number()) - 1 - taken < a.pace) break;
+            if (Clock::now() >= d) return false;
+            signal.wait_until(seen, std::min(d, Clock::now() + std::chrono::milliseconds(5)));
           }
-          if (static_cast<std::int64_t>(c.chunk_number()) - 1 - taken < a.pace) break;
-          if (Clock::now() >= d) return false;
-          signal.wait_until(seen, std::min(d, Clock::now() + std::chrono::milliseconds(5)));
+          return w.write(c, d);
         }
-        return w.write(c, d);
-      }
-      bool wait_for_acknowledgments(Clock::time_point d) { return w.wait_for_acknowledgments(d); }
-    } adapter{a, *w, progress.get(), signal};
-    publish_for(adapter);
+        bool wait_for_acknowledgments(Clock::time_point d) { return w.wait_for_acknowledgments(d); }
+      } adapter{a, *w, progress.get(), signal};
+      publish_for(adapter);
+      break;
+    }
   }
   std::ofstream(a.out) << json{{"sent", sent}, {"failed", failed}, {"first_ns", first}, {"done_ns", done}}.dump();
   return 0;
@@ -217,8 +240,9 @@ class Bench {
     registry_.record(run_, domain_, {});
   }
   ~Bench() {
+    // Left in place when the bench fails: its error names a child's log in there.
     std::error_code ec;
-    fs::remove_all(tmp_, ec);
+    if (std::uncaught_exceptions() == 0) fs::remove_all(tmp_, ec);
     // Port files of this benchmark's domain that Fast DDS leaves behind (see shm_cleanup).
     launcher::remove_abandoned_fastdds_files(seen_locked_, domain_);
     registry_.forget(run_);

@@ -381,9 +381,9 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
     throw Expelled("this learner's weights differ from those of learner " + std::to_string(c) +
                    ", the group's coordinator, at round " + std::to_string(round_));
   }
-  std::vector<RoundPart> parts;
-  for (const auto& [index, incarnation] : view_) parts.push_back({index, index == self_.index ? nullptr : message(index)});
-  const RoundOutcome outcome = combine_round(op, values, fingerprint_, c, parts, result_);
+  parts_.clear();
+  for (const auto& [index, incarnation] : view_) parts_.push_back({index, index == self_.index ? nullptr : message(index)});
+  const RoundOutcome outcome = combine_round(op, values, fingerprint_, c, parts_, result_);
   if (!outcome.expelled.empty()) throw Expelled(outcome.expelled + " (round " + std::to_string(round_) + ")");
   std::copy(result_.begin(), result_.end(), values.begin());
   completed_ = round_;

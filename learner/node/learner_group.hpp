@@ -53,6 +53,7 @@
 #include "core/dds/participant.hpp"
 #include "core/metrics.hpp"
 #include "learner/gradient_sync.hpp"
+#include "learner/node/group_round.hpp"
 
 namespace ddsrl::learner {
 
@@ -173,6 +174,7 @@ class LearnerGroup final : public GradientSync {
   std::deque<msg::Gradient> sent_;  // this learner's parts of its last rounds, for peers that missed them
   static constexpr std::size_t kSentKept = 4;
   std::vector<double> result_;
+  std::vector<RoundPart> parts_;  // a round's, kept so that rounds do not allocate
   // Status.
   std::uint64_t dropped_ = 0, joins_served_ = 0, left_out_ = 0, malformed_ = 0, nonfinite_ = 0, ignored_ = 0, resent_ = 0,
                 refused_ = 0;
