@@ -137,7 +137,10 @@ class NodeLoop {
   // peers all authenticated, or failed to, stays however long it starts.
   int run(NodeWork& work);
   static constexpr int kExitHandshakeStalled = 75;  // EX_TEMPFAIL
-  static constexpr std::chrono::seconds kHandshakeStallAfter{15};
+  // A handshake here ends within about 2 s or never (README "Security": 285 handshakes of 6
+  // secured fleets, 2 at a time on 2 cores, p50 0.18 s, longest 2.06 s, the 2 s ones after
+  // Fast DDS's resend); 8 s leaves room for three resends under load.
+  static constexpr std::chrono::seconds kHandshakeStallAfter{8};
   // Why run() ended (kNone while it runs).
   const StopCause& stop_cause() const { return cause_; }
 

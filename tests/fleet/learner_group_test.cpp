@@ -142,7 +142,7 @@ TEST(LearnerGroup, ALivingMemberWaitingForItsDataIsWaitedFor) {
   // An on-policy learner whose actor is restarting has no rollouts for a while: it is between
   // updates, only advance() runs (heartbeats). The member already in the round must wait for
   // it rather than time it out: as one learner waits for its actors (a secured fleet's actor
-  // restarts after a 15 s handshake stall, README).
+  // restarts after an 8 s handshake stall, README).
   Member m0(0, 30), m1(1, 31);
   ASSERT_TRUE(form({&m0, &m1}, 2));
   together({&m0, &m1}, GradientSync::Op::kSum, {{1.0}, {1.0}});

@@ -106,7 +106,7 @@ def test_secured_shards(launch, ddsrl, tmp_path):
 def test_handshake_stall(launch, ddsrl, tmp_path, monkeypatch):
     """Fast DDS 2.9 now and then leaves the handshake of two secured participants open for good
     (README "Security"). Here actor-0's first participant never sends a handshake message
-    (DDSRL_TEST_STALL_HANDSHAKE): it stays "starting", exits with code 75 after 15 s or the
+    (DDSRL_TEST_STALL_HANDSHAKE): it stays "starting", exits with code 75 after 8 s or the
     launcher, not hearing it, kills it; its restart makes a new handshake and the run learns."""
     keystore = init(ddsrl, str(tmp_path / "keystore"))
     marker = tmp_path / "stalled-once"
