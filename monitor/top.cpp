@@ -4,9 +4,13 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include "core/dds/participant.hpp"
 #include "core/data_files.hpp"
+#include "core/log.hpp"
 #include "core/signals.hpp"
 #include "monitor/fleet_view.hpp"
 #include "monitor/screen.hpp"
@@ -17,6 +21,11 @@ namespace ddsrl::monitor {
 namespace {
 
 constexpr auto kFrame = std::chrono::milliseconds(500);
+// With DDS Security, a handshake of top's participant open this long is Fast DDS 2.9's stall
+// (README "Security": handshakes end within about 2 s or never), and top would never see that
+// process: it joins again with a new participant (a new handshake with everyone), at most once
+// per this period. What it has seen stays on the screen meanwhile.
+constexpr auto kRejoinAfter = std::chrono::seconds(5);
 
 void take_all(core::dds::Reader<msg::Status>& reader, FleetView& view) {
   msg::Status s;
@@ -37,9 +46,33 @@ int top(const TopOptions& o) {
   core::dds::ParticipantOptions po{.qos_file = qos, .domain = o.domain, .run = o.run, .name = "top", .all_runs = o.run.empty()};
   po.security = o.security;
   po.identity = "monitor";
-  core::dds::Participant participant(po);
   core::dds::Signal signal;
-  auto reader = participant.reader<msg::Status>(core::dds::profile::kStatusReader, &signal);
+  std::unique_ptr<core::dds::Participant> participant;
+  std::unique_ptr<core::dds::Reader<msg::Status>> reader;  // declared after: destroyed first
+  auto join = [&] {
+    reader.reset();
+    participant = std::make_unique<core::dds::Participant>(po);
+    reader = participant->reader<msg::Status>(core::dds::profile::kStatusReader, &signal);
+  };
+  join();
+  int rejoins = 0;
+  Clock::time_point joined = Clock::now(), checked = joined;
+  // Whether it joined again (see kRejoinAfter); checks once a second.
+  auto rejoin_if_stalled = [&] {
+    if (o.security.empty() || Clock::now() - checked < std::chrono::seconds(1)) return false;
+    checked = Clock::now();
+    if (Clock::now() - joined < kRejoinAfter) return false;
+    const std::vector<std::string> open = participant->stalled_handshakes(kRejoinAfter);
+    if (open.empty()) return false;
+    if (o.once) {
+      core::log::warn() << "the DDS Security handshake with " << open.front() << " has been open for "
+                        << kRejoinAfter.count() << " s (Fast DDS 2.9 stalls so now and then): a new participant";
+    }
+    join();
+    joined = Clock::now();
+    ++rejoins;
+    return true;
+  };
   FleetView view;
   if (o.once) {
     const auto until = Clock::now() + std::chrono::milliseconds(static_cast<long>(o.seconds * 1000));
@@ -47,6 +80,7 @@ int top(const TopOptions& o) {
     while (Clock::now() < until && !core::stop_requested()) {
       signal.wait_until(seen, std::min(until, Clock::now() + std::chrono::milliseconds(50)));
       take_all(*reader, view);
+      rejoin_if_stalled();
     }
     std::vector<RunRow> runs = view.snapshot();
     if (o.json) {
@@ -60,8 +94,13 @@ int top(const TopOptions& o) {
   auto next_frame = Clock::now();
   bool dirty = true;
   std::vector<RunRow> runs;
+  const std::string title = state.title;
   while (!core::stop_requested()) {
     take_all(*reader, view);
+    if (rejoin_if_stalled()) {
+      state.title = title + " (joined again after a stalled DDS Security handshake: " + std::to_string(rejoins) + ")";
+      dirty = true;
+    }
     if (Clock::now() >= next_frame) {
       runs = view.snapshot();
       next_frame = Clock::now() + kFrame;

@@ -3,7 +3,8 @@
 // runs started by hand and never disturbs one), refreshed twice a second like htop. Keys:
 // up/down or j/k select a run, s cycles the sort column, r reverses it, q (or Ctrl-C) quits.
 // --once listens for --seconds (2) and prints one snapshot, as text or with --json as one JSON
-// object (monitor/fleet_view.hpp's to_json), for scripts.
+// object (monitor/fleet_view.hpp's to_json), for scripts. With --security, a handshake of its
+// participant open for 5 s (Fast DDS 2.9's stall) makes it join again with a new one.
 #pragma once
 
 #include <string>

@@ -267,6 +267,8 @@ ddsrl_pytest(install fleet/test_install.py "" 310 DOMAIN 112)
 ddsrl_pytest(fleet_security_learns fleet/test_security.py "test_secured_fleet_learns" 270 DOMAIN 200)
 ddsrl_pytest(fleet_security_impostors fleet/test_security.py "test_impostors" 330 DOMAIN 203)
 ddsrl_pytest(fleet_security_handshake_stall fleet/test_security.py "test_handshake_stall" 270 DOMAIN 204)
+ddsrl_pytest(fleet_security_top_rejoins fleet/test_security.py "test_top_joins_again_after_a_stalled_handshake" 270
+             DOMAIN 206)
 ddsrl_pytest(fleet_security_shards fleet/test_security.py "test_secured_shards" 270 DOMAIN 169)
 # Known defect, not yet fixed: with the handshake-stall remedies (README "Security") this test
 # still failed 2 of 13 runs here, both times a participant started during the run whose

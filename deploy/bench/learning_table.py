@@ -8,13 +8,19 @@ controller's return on the very episodes each seed's evaluation used.
 X` on those of X + 2000 (unsigned 64-bit arithmetic), so `ddsrl eval --controller C --seed
 (S - 1000) mod 2^64` plays the same 20 episodes as the training's evaluation.
 
-Usage: learning_table.py [--ddsrl build/ddsrl] [--seeds 1,2,3] [--only NAME ...]
+Usage: learning_table.py [--ddsrl build/ddsrl] [--seeds 1,2,3] [--only NAME ...] [--wide N]
+
+--wide N also plays each seed's policy on N more episodes (`ddsrl eval POLICY --episodes N
+--seed 7`, the same N for every policy) and, where a reference controller exists, the
+controller on those N: 20 episodes' initial states move a mean by tens (Pendulum-v1's optimum
+by a standard error of about 16), N = 1000 by about 2.
 """
 import argparse
 import json
 import statistics
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -57,16 +63,28 @@ def reference_on_training_episodes(ddsrl, controller, env, seed):
     return json.loads(run.stdout.strip().splitlines()[-1])["eval_mean"]
 
 
+def play(ddsrl, what, episodes):
+    """The mean return of a policy file or `--controller C --env ID` on `episodes` episodes of
+    evaluation seed 7 (the same episodes for every call)."""
+    run = subprocess.run([ddsrl, "eval", *what, "--episodes", str(episodes), "--seed", "7", "--json"],
+                         capture_output=True, text=True)
+    if run.returncode != 0:
+        sys.exit(f"eval {' '.join(what)}: {run.stderr.strip()}")
+    return json.loads(run.stdout.strip().splitlines()[-1])["eval_mean"]
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--ddsrl", default=str(ROOT / "build" / "ddsrl"))
     p.add_argument("--seeds", default="1,2,3")
     p.add_argument("--only", nargs="*")
+    p.add_argument("--wide", type=int, default=0, help="episodes of the wide evaluation (0: none)")
     a = p.parse_args()
+    work = tempfile.TemporaryDirectory(prefix="learning-table-")
     seeds = [int(s) for s in a.seeds.split(",")]
     print("| env | algorithm | budget | target | per seed (eval mean of 20) | median | env steps | wall s | "
-          "reference controller, same episodes |")
-    print("|---|---|---:|---:|---|---:|---|---|---|")
+          "reference controller, same episodes |" + (f" on {a.wide} episodes: per seed, median; reference |" if a.wide else ""))
+    print("|---|---|---:|---:|---|---:|---|---|---|" + ("---|" if a.wide else ""))
     for preset, env, algo, budget, target in ROWS:
         if a.only and preset not in a.only:
             continue
@@ -75,12 +93,16 @@ def main():
             print(f"| {env} | {algo} | {budget} | {target} | no preset yet | | | | |")
             continue
         results = []
+        wide = []
         for seed in seeds:
-            run = subprocess.run([a.ddsrl, "train", str(config), "--seed", str(seed), "--json"],
+            policy = str(Path(work.name) / f"{preset}-{seed}.bin")
+            run = subprocess.run([a.ddsrl, "train", str(config), "--seed", str(seed), "--json", "--out", policy],
                                  capture_output=True, text=True)
             if run.returncode != 0:
                 sys.exit(f"{preset} seed {seed}: {run.stderr.strip()}")
             results.append(json.loads(run.stdout.strip().splitlines()[-1]))
+            if a.wide:
+                wide.append(play(a.ddsrl, [policy], a.wide))
         means = [r["eval_mean"] for r in results]
         reference = ""
         if env in REFERENCE:
@@ -93,10 +115,16 @@ def main():
                     cells.append(f"cost / {controller}'s: " + ", ".join(f"{x:.2f}" for x in ratios) +
                                  f" (median {statistics.median(ratios):.2f})")
             reference = "; ".join(cells)
+        wide_cell = ""
+        if a.wide:
+            wide_cell = ", ".join(f"{m:.1f}" for m in wide) + f"; median {statistics.median(wide):.1f}"
+            for controller in REFERENCE.get(env, []):
+                wide_cell += f"; {controller} " + "%.1f" % play(a.ddsrl, ["--controller", controller, "--env", env], a.wide)
+            wide_cell += " |"
         print(f"| {env} | {algo} | {budget // 1000}k | {target if target is not None else 'see README'} | "
               f"{', '.join(f'{m:.1f}' for m in means)} | {statistics.median(means):.1f} | "
               f"{', '.join(str(r['env_steps']) for r in results)} | "
-              f"{', '.join('%.1f' % r['wall_seconds'] for r in results)} | {reference} |", flush=True)
+              f"{', '.join('%.1f' % r['wall_seconds'] for r in results)} | {reference} |{wide_cell}", flush=True)
 
 
 if __name__ == "__main__":

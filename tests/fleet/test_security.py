@@ -127,6 +127,29 @@ def test_handshake_stall(launch, ddsrl, tmp_path, monkeypatch):
     assert set(replay.get("chunks_from", {})) == {"0", "1"}, f"both actors' chunks reached the replay: {replay}"
 
 
+@pytest.mark.timeout(240)
+def test_top_joins_again_after_a_stalled_handshake(launch, ddsrl, domain, tmp_path):
+    """A secured `ddsrl top` whose participant's handshakes stall (Fast DDS 2.9, made here on
+    purpose: its first participant sends no handshake message) would never see the fleet; after
+    5 s it joins again with a new participant and sees every process."""
+    keystore = init(ddsrl, str(tmp_path / "keystore"))
+    f = launch("secure-top", "cartpole_ppo.yaml", "--actors", "2", "--security", keystore, "--set", "eval.every=0",
+               "--set", "stop.env_steps=1000000000")
+    f.wait_ready(90)
+    marker = tmp_path / "top-stalled-once"
+    env = dict(os.environ, DDSRL_TEST_STALL_HANDSHAKE=f"top:{marker}")
+    p = subprocess.run([ddsrl, "top", "--once", "--json", "--seconds", "14", "--domain", str(domain), "--run", f.run,
+                        "--security", keystore], capture_output=True, text=True, timeout=60, env=env)
+    assert p.returncode == 0, f"ddsrl top: {p.stderr}"
+    assert marker.exists(), "top's first participant was the stalled one"
+    assert "a new participant" in p.stderr, f"top says it joined again: {p.stderr[-1000:]}"
+    snapshot = json.loads(p.stdout.strip().splitlines()[-1])
+    assert processes_seen(snapshot) >= 5, f"top saw the launcher, replay, learner and 2 actors: {seen_keys(snapshot)}"
+    stop = control_stop(ddsrl, domain, f.run, "--security", keystore, expect=5, wait=20)
+    assert stop.returncode == 0, f"the keystore's own stop was delivered: {stop.stdout} {stop.stderr}"
+    assert f.finish(60) == 3
+
+
 @pytest.mark.timeout(300)
 def test_impostors(launch, ddsrl, configs, domain, tmp_path, wait_for):
     keystore = init(ddsrl, str(tmp_path / "keystore"))
