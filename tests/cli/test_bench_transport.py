@@ -7,6 +7,9 @@ of the config carries, the learner stand-in was served batches (the rate limiter
 lets sampling through), and bad arguments are refused with a message naming them.
 """
 import json
+import os
+import re
+import shutil
 import subprocess
 
 import pytest
@@ -58,3 +61,24 @@ def test_refuses_what_it_cannot_run(ddsrl, domain, tmp_path):
     broken.write_text("env: CartPole-v1\nalgorithm: dqn\ndqn: {batch_size: -3}\n")
     p = bench(ddsrl, domain, "--config", str(broken), timeout=60)
     assert p.returncode != 0 and "broken.yaml" in p.stderr, p.stderr
+
+
+@pytest.mark.timeout(240)
+def test_a_failed_writer_leaves_the_log_its_error_names(ddsrl, domain, tmp_path):
+    """A writer process that fails (here: its actor identity is a monitor's, which may not
+    publish Experience) fails the bench, naming that writer's log, and the log is there."""
+    keys = tmp_path / "keys"
+    init = subprocess.run([ddsrl, "security", "init", str(keys)], capture_output=True, text=True, timeout=60)
+    assert init.returncode == 0, init.stderr
+    shutil.rmtree(keys / "actor")
+    shutil.copytree(keys / "monitor", keys / "actor")
+    p = bench(ddsrl, domain, "--modes", "layer", "--seconds", "1", "--security", str(keys))
+    assert p.returncode == 1, (p.returncode, p.stderr)
+    named = re.search(r"bench writer \d+ \(layer\) failed; its log: (\S+)", p.stderr)
+    assert named, p.stderr
+    log = named.group(1)
+    try:
+        assert os.path.exists(log), f"the log the error names is gone: {log}"
+        assert "may not publish" in open(log).read(), open(log).read()[-2000:]
+    finally:
+        shutil.rmtree(os.path.dirname(log), ignore_errors=True)
