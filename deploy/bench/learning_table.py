@@ -124,7 +124,8 @@ def main():
         print(f"| {env} | {algo} | {budget // 1000}k | {target if target is not None else 'see README'} | "
               f"{', '.join(f'{m:.1f}' for m in means)} | {statistics.median(means):.1f} | "
               f"{', '.join(str(r['env_steps']) for r in results)} | "
-              f"{', '.join('%.1f' % r['wall_seconds'] for r in results)} | {reference} |{wide_cell}", flush=True)
+              f"{', '.join('%.1f' % r['wall_seconds'] for r in results)} | {reference} |" + (f" {wide_cell}" if wide_cell else ""),
+              flush=True)
 
 
 if __name__ == "__main__":

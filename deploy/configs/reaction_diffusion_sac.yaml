@@ -6,8 +6,8 @@
 # LQR controller costs 1.2 times the LQR's) with [64, 64] critics, a quarter gradient step per
 # env step, and no bias on the actor's mean (action_bias: false): with one, SAC ended at a biased
 # equilibrium (constant actions of 2-5 holding a steady non-zero profile, 15-29 times the LQR's
-# cost, action cost alone about 0.01 * 8 * 3^2 per step); without it the zero profile is the
-# closed loop's only equilibrium (1.4-1.9 times the LQR's cost), see the README's "Continuous
+# cost, action cost alone about 0.01 * 8 * 3^2 per step); without it the zero profile is an
+# equilibrium of the closed loop, as of the LQR's (1.4-1.9 times the LQR's cost), see the README's "Continuous
 # control" section.
 env: ReactionDiffusion-v0
 algorithm: sac
