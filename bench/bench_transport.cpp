@@ -115,9 +115,10 @@ int run_writer(const TransportArgs& a) {
     core::dds::RawExperienceWriter w(a.qos, a.domain, a.run);
     publish_for(w);
   } else {
-    // With security, a writer whose handshake with the replay Fast DDS 2.9 left open (README,
-    // "Security") never matches; only a new participant gets past it, so it makes one, as
-    // `ddsrl control` does (twice at most). It starts late then, and says so (late_writers).
+    // With security, a writer whose handshake with its reader's participant (the replay's, or
+    // the bench's own in layer mode) Fast DDS 2.9 left open (README, "Security") never
+    // matches; only a new participant gets past it, so it makes one, as `ddsrl control` does
+    // (twice at most). It starts late then, and says so (late_writers).
     for (int rebuilds = 0;; ++rebuilds) {
       core::dds::Participant p(participant_options(a, a.run, "bench-writer", "actor"));
       auto w = p.writer<msg::Experience>(core::dds::profile::kExperienceWriter);
@@ -135,6 +136,7 @@ int run_writer(const TransportArgs& a) {
           }
         }
         if (stalled) continue;
+        if (w->matched() < 1 && !core::stop_requested()) throw std::runtime_error("no reader matched");
       }
       // Paced as an actor paces itself (actor/node): at most `pace` chunks beyond the newest the
       // replay says it took in (ReplayProgress).

@@ -12,7 +12,8 @@ namespace ddsrl::evaluation {
 
 namespace {
 constexpr double kPi = std::numbers::pi;
-constexpr long kMaxEntries = 1L << 26;
+constexpr long kMaxEntries = 1L << 26;  // points, and transitions: 1.3 GB of them at 20 bytes
+constexpr long kMaxValues = 1L << 28;   // (T + 1) * points values: 1 GiB
 }  // namespace
 
 GridDpController::GridDpController(std::unique_ptr<envs::Env> model_env, GridDpOptions options)
@@ -26,10 +27,10 @@ GridDpController::GridDpController(std::unique_ptr<envs::Env> model_env, GridDpO
     throw std::invalid_argument("controller dp: grid sizes must be at least 3 angles and 2 speeds and torques");
   }
   const long points = static_cast<long>(o.angles) * o.speeds;
-  if (points > kMaxEntries || points * o.torques > kMaxEntries) {
-    throw std::invalid_argument("controller dp: a grid of more than 2^26 points or transitions");
-  }
   horizon_ = spec.max_episode_steps;
+  if (points > kMaxEntries || points * o.torques > kMaxEntries || points * (horizon_ + 1L) > kMaxValues) {
+    throw std::invalid_argument("controller dp: a grid of more than 2^26 points or transitions, or 2^28 values");
+  }
   max_speed_ = envs::Pendulum::max_speed;
   low_ = spec.action_space.low[0];
   high_ = spec.action_space.high[0];

@@ -43,7 +43,8 @@ class GridDpController {
   // `model_env` is a private instance of the controlled environment (same id and options).
   // Runs the whole backward induction. Throws envs::EnvError for an environment other than
   // Pendulum-v1, std::invalid_argument for grid sizes below 2 (angles below 3) or a grid of
-  // more than 2^26 points or transitions.
+  // more than 2^26 points or transitions or 2^28 values (points times T + 1), before it
+  // allocates.
   GridDpController(std::unique_ptr<envs::Env> model_env, GridDpOptions options = {});
 
   // The greedy action for `env`'s current state at step env.elapsed_steps() (past the

@@ -32,9 +32,10 @@ std::unique_ptr<core::SquashedPolicy> make_squashed_policy(const Problem& proble
 // maps 0 to 0). For regulation problems (ReactionDiffusion-v0), where any bias is a steady
 // offset that the critics' small errors near the origin do not undo. SAC's log std keeps its
 // bias. The biases are held at zero rather than removed, so the network and its files stay
-// those of core::SquashedPolicy: zero_action_bias() sets them at the learner's construction,
-// drop_action_bias() zeroes their gradient before every optimizer step (Adam then leaves them
-// at exactly zero).
+// those of core::SquashedPolicy: zero_action_bias() sets them at the learner's construction
+// and after every optimizer step (a restored snapshot may bring Adam moments of a run with
+// biases), drop_action_bias() zeroes their gradient before it, so Adam's moments of a fresh
+// run stay zero there.
 void zero_action_bias(core::nn::Mlp<float>& actor, int action_dim);
 void drop_action_bias(const core::nn::Mlp<float>& actor, int action_dim, Eigen::VectorXf& grad);
 

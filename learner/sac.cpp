@@ -119,6 +119,7 @@ SacStats Sac::update(const core::TransitionBatch& batch, float progress, std::ve
   stats.actor_loss = losses_.actor_loss(actor, critics_, batch.obs, eps_, alpha, actor_grad_, log_prob_);
   if (!c.action_bias) drop_action_bias(actor, a, actor_grad_);
   actor_adam_.step(policy_.net().params(), actor_grad_);
+  if (!c.action_bias) zero_action_bias(policy_.net(), a);  // also after a restored optimizer state
   stats.mean_log_prob = log_prob_.mean();
 
   // Temperature.

@@ -102,6 +102,10 @@ Td3Stats Td3::update(const core::TransitionBatch& batch, float progress, std::ve
     actor_adam_.step(policy_.net().params(), actor_grad_);
     critics_.polyak(c.tau);
     target_actor_.params() = c.tau * policy_.net().params() + (1.0f - c.tau) * target_actor_.params();
+    if (!c.action_bias) {  // also after a restored optimizer state or target actor
+      zero_action_bias(policy_.net(), a);
+      zero_action_bias(target_actor_, a);
+    }
     ++actor_updates_;
   }
   stats.actor_loss = last_actor_loss_;

@@ -23,9 +23,12 @@ namespace {
 constexpr auto kFrame = std::chrono::milliseconds(500);
 // With DDS Security, a handshake of top's participant open this long is Fast DDS 2.9's stall
 // (README "Security": handshakes end within about 2 s or never), and top would never see that
-// process: it joins again with a new participant (a new handshake with everyone), at most once
-// per this period. What it has seen stays on the screen meanwhile.
+// process: it joins again with a new participant (a new handshake with everyone). Each rejoin
+// doubles the wait before the next, up to kRejoinAtMost, so that a peer that never answers
+// (hostile, or stuck) does not make every fleet process shake hands anew every few seconds.
+// What it has seen stays on the screen meanwhile.
 constexpr auto kRejoinAfter = std::chrono::seconds(5);
+constexpr auto kRejoinAtMost = std::chrono::seconds(80);
 
 void take_all(core::dds::Reader<msg::Status>& reader, FleetView& view) {
   msg::Status s;
@@ -61,7 +64,8 @@ int top(const TopOptions& o) {
   auto rejoin_if_stalled = [&] {
     if (o.security.empty() || Clock::now() - checked < std::chrono::seconds(1)) return false;
     checked = Clock::now();
-    if (Clock::now() - joined < kRejoinAfter) return false;
+    const auto wait = std::min<Clock::duration>(kRejoinAfter * (1 << std::min(rejoins, 4)), kRejoinAtMost);
+    if (Clock::now() - joined < wait) return false;
     const std::vector<std::string> open = participant->stalled_handshakes(kRejoinAfter);
     if (open.empty()) return false;
     if (o.once) {

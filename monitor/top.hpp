@@ -4,7 +4,8 @@
 // up/down or j/k select a run, s cycles the sort column, r reverses it, q (or Ctrl-C) quits.
 // --once listens for --seconds (2) and prints one snapshot, as text or with --json as one JSON
 // object (monitor/fleet_view.hpp's to_json), for scripts. With --security, a handshake of its
-// participant open for 5 s (Fast DDS 2.9's stall) makes it join again with a new one.
+// participant open for 5 s (Fast DDS 2.9's stall) makes it join again with a new one (each
+// rejoin doubling the wait before the next, up to 80 s).
 #pragma once
 
 #include <string>

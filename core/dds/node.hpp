@@ -137,9 +137,9 @@ class NodeLoop {
   // peers all authenticated, or failed to, stays however long it starts.
   int run(NodeWork& work);
   static constexpr int kExitHandshakeStalled = 75;  // EX_TEMPFAIL
-  // A handshake here ends within about 2 s or never (README "Security": 285 handshakes of 6
-  // secured fleets, 2 at a time on 2 cores, p50 0.18 s, longest 2.06 s, the 2 s ones after
-  // Fast DDS's resend); 8 s leaves room for three resends under load.
+  // A handshake here ends within about 2 s or never (README "Security": of 285 handshakes in 6
+  // secured fleets, 2 at a time on 2 cores, 278 ended, p50 0.18 s, longest 2.06 s, the 2 s
+  // ones after Fast DDS's resend; 7 never did); 8 s leaves room for three resends under load.
   static constexpr std::chrono::seconds kHandshakeStallAfter{8};
   // Why run() ended (kNone while it runs).
   const StopCause& stop_cause() const { return cause_; }

@@ -81,6 +81,7 @@ def main():
     p.add_argument("--wide", type=int, default=0, help="episodes of the wide evaluation (0: none)")
     a = p.parse_args()
     work = tempfile.TemporaryDirectory(prefix="learning-table-")
+    wide_reference = {}  # (controller, env) -> its mean on the wide episodes, played once
     seeds = [int(s) for s in a.seeds.split(",")]
     print("| env | algorithm | budget | target | per seed (eval mean of 20) | median | env steps | wall s | "
           "reference controller, same episodes |" + (f" on {a.wide} episodes: per seed, median; reference |" if a.wide else ""))
@@ -90,7 +91,7 @@ def main():
             continue
         config = ROOT / "deploy" / "configs" / f"{preset}.yaml"
         if not config.exists():
-            print(f"| {env} | {algo} | {budget} | {target} | no preset yet | | | | |")
+            print(f"| {env} | {algo} | {budget} | {target} | no preset yet | | | | |" + (" |" if a.wide else ""))
             continue
         results = []
         wide = []
@@ -119,7 +120,9 @@ def main():
         if a.wide:
             wide_cell = ", ".join(f"{m:.1f}" for m in wide) + f"; median {statistics.median(wide):.1f}"
             for controller in REFERENCE.get(env, []):
-                wide_cell += f"; {controller} " + "%.1f" % play(a.ddsrl, ["--controller", controller, "--env", env], a.wide)
+                if (controller, env) not in wide_reference:
+                    wide_reference[controller, env] = play(a.ddsrl, ["--controller", controller, "--env", env], a.wide)
+                wide_cell += f"; {controller} %.1f" % wide_reference[controller, env]
             wide_cell += " |"
         print(f"| {env} | {algo} | {budget // 1000}k | {target if target is not None else 'see README'} | "
               f"{', '.join(f'{m:.1f}' for m in means)} | {statistics.median(means):.1f} | "

@@ -70,7 +70,7 @@ class LearnerGroup final : public GradientSync {
     int learners = 2;  // L: learner indices 0 .. L - 1 may be members
     Clock::duration peer_timeout = std::chrono::seconds(5);
     // A member alive (its heartbeats come) but not in a round this long is dropped all the same:
-    // longer than an actor's restart after a secured start's 15 s handshake stall, or the
+    // longer than an actor's restart after a secured start's 8 s handshake stall, or the
     // launcher's stall bound (10 s) and a restart, for which the group waits.
     Clock::duration absent_timeout = std::chrono::seconds(60);
     // Learner 0 forms a group of its own after hearing none for this long; a restarted one

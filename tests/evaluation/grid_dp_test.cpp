@@ -117,6 +117,27 @@ TEST(GridDp, TheGreedyPolicyEarnsWhatItsValuesPromiseAndNoLessThanIlqr) {
   }
 }
 
+TEST(GridDp, ActsAgainstTheValuesOfTheStepAfter) {
+  // At the last step (t = T - 1) what is left is V_T = 0, so the best torque is the cheapest,
+  // zero, whatever the state; a step earlier it is not (V_{T-1} counts the next state). An
+  // environment at step t is one that took t steps since its reset (set_state zeroes the count).
+  GridDpController dp(make("Pendulum-v1"), small_grid());
+  std::vector<float> obs(3), action;
+  const std::vector<float> zero(1, 0.0f);
+  for (const int t : {199, 198}) {
+    auto env = make("Pendulum-v1");
+    env->reset(9, obs);
+    for (int k = 0; k < t; ++k) env->step(envs::Action::continuous(zero), obs);
+    ASSERT_EQ(env->elapsed_steps(), t);
+    dp.act(*env, action);
+    if (t == 199) {
+      EXPECT_EQ(action[0], 0.0f) << "at the last step only the torque's own cost is left";
+    } else {
+      EXPECT_NE(action[0], 0.0f) << "with a step to go the next state's cost counts (hanging, far from upright)";
+    }
+  }
+}
+
 TEST(GridDp, NamesWhatItCannotDo) {
   auto cartpole = make("CartPole-v1");
   try {
@@ -127,7 +148,7 @@ TEST(GridDp, NamesWhatItCannotDo) {
   }
   for (GridDpOptions bad : {GridDpOptions{2, 257, 21, 401}, GridDpOptions{400, 1, 21, 401},
                             GridDpOptions{400, 257, 1, 401}, GridDpOptions{400, 257, 21, 0},
-                            GridDpOptions{1 << 14, 1 << 13, 21, 401}}) {
+                            GridDpOptions{1 << 14, 1 << 13, 21, 401}, GridDpOptions{1 << 13, 1 << 12, 2, 401}}) {
     EXPECT_THROW(GridDpController(make("Pendulum-v1"), bad), std::invalid_argument)
         << bad.angles << " x " << bad.speeds << " x " << bad.torques;
   }

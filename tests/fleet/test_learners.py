@@ -263,7 +263,7 @@ def test_learners_secured(launch, ddsrl, tmp_path):
     """A secured CartPole PPO fleet of 2 learners (DDS Security on every topic, the group's too)
     trains as one group and reaches 475. It trains at least to 40 k env steps, so the group's rounds
     run under security for a while after both joined (a handshake stall, README "Security", can
-    delay a process's start by 15 s)."""
+    delay a process's start by 8 s)."""
     keys = tmp_path / "keys"
     init = subprocess.run([ddsrl, "security", "init", str(keys)], capture_output=True, text=True, timeout=120)
     assert init.returncode == 0, init.stderr

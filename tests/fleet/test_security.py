@@ -138,7 +138,7 @@ def test_top_joins_again_after_a_stalled_handshake(launch, ddsrl, domain, tmp_pa
     f.wait_ready(90)
     marker = tmp_path / "top-stalled-once"
     env = dict(os.environ, DDSRL_TEST_STALL_HANDSHAKE=f"top:{marker}")
-    p = subprocess.run([ddsrl, "top", "--once", "--json", "--seconds", "14", "--domain", str(domain), "--run", f.run,
+    p = subprocess.run([ddsrl, "top", "--once", "--json", "--seconds", "25", "--domain", str(domain), "--run", f.run,
                         "--security", keystore], capture_output=True, text=True, timeout=60, env=env)
     assert p.returncode == 0, f"ddsrl top: {p.stderr}"
     assert marker.exists(), "top's first participant was the stalled one"

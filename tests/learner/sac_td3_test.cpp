@@ -407,6 +407,7 @@ TEST(SacTd3, WithoutActionBiasAZeroInputActsAtTheCentre) {
       core::nn::Mlp<float>& net = p.net();
       for (int l = 0; l < net.layers(); ++l) net.bias(l).setConstant(0.25f);  // as a restored policy's
       std::unique_ptr<learner::TransitionLearner> method;
+      learner::Td3* td3 = nullptr;
       if (stochastic) {
         learner::SacConfig c;
         c.learning_rate = 3e-3f;
@@ -417,7 +418,9 @@ TEST(SacTd3, WithoutActionBiasAZeroInputActsAtTheCentre) {
         c.learning_rate = 3e-3f;
         c.policy_delay = 1;
         c.action_bias = action_bias;
-        method = std::make_unique<learner::Td3>(p, c, 22);
+        auto made = std::make_unique<learner::Td3>(p, c, 22);
+        td3 = made.get();
+        method = std::move(made);
       }
       const Eigen::VectorXf before = net.params();
       std::mt19937_64 rng(23);
@@ -433,6 +436,12 @@ TEST(SacTd3, WithoutActionBiasAZeroInputActsAtTheCentre) {
         }
       }
       EXPECT_EQ(net.bias(head)[0] == 0.0f, !action_bias) << net.bias(head)[0];
+      if (td3 != nullptr && !action_bias) {  // the target actor, which the critics' targets act with
+        const core::nn::Mlp<float>& target = td3->target_actor();
+        for (int l = 0; l < target.layers(); ++l) {
+          EXPECT_TRUE(target.bias(l).isZero(0.0f)) << "target layer " << l << ": " << target.bias(l).transpose();
+        }
+      }
       if (stochastic) {
         EXPECT_NE(net.bias(head)[1], 0.25f) << "the log std keeps a bias that learns";
       }
