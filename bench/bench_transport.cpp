@@ -127,10 +127,9 @@ int run_writer(const TransportArgs& a) {
         bool stalled = false;
         while (!w->wait_for_matched(1, std::min(deadline, Clock::now() + std::chrono::milliseconds(100))) &&
                Clock::now() < deadline && !core::stop_requested()) {
-          const std::vector<std::string> open = p.stalled_handshakes(std::chrono::seconds(5));
-          if (!open.empty()) {
-            core::log::warn() << "the DDS Security handshake with " << open.front()
-                              << " has been open for 5 s (Fast DDS 2.9 stalls so now and then): a new participant";
+          const std::string stall = p.handshake_stall(std::chrono::seconds(5));
+          if (!stall.empty()) {
+            core::log::warn() << stall;
             stalled = true;
             break;
           }

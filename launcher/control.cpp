@@ -67,11 +67,10 @@ int send_control(const ControlRequest& a) {
         break;  // settled
       }
       if (rebuilds < 2) {
-        const std::vector<std::string> stalled = participant->stalled_handshakes(kRebuildAfter);
-        rebuild = !stalled.empty();
+        const std::string stall = participant->handshake_stall(kRebuildAfter);
+        rebuild = !stall.empty();
         if (rebuild) {
-          core::log::warn() << "the DDS Security handshake with " << stalled.front() << " has been open for "
-                            << kRebuildAfter.count() << " s (Fast DDS 2.9 stalls so now and then): a new participant";
+          core::log::warn() << stall;
           break;
         }
       }

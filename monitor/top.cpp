@@ -66,12 +66,9 @@ int top(const TopOptions& o) {
     checked = Clock::now();
     const auto wait = std::min<Clock::duration>(kRejoinAfter * (1 << std::min(rejoins, 4)), kRejoinAtMost);
     if (Clock::now() - joined < wait) return false;
-    const std::vector<std::string> open = participant->stalled_handshakes(kRejoinAfter);
-    if (open.empty()) return false;
-    if (o.once) {
-      core::log::warn() << "the DDS Security handshake with " << open.front() << " has been open for "
-                        << kRejoinAfter.count() << " s (Fast DDS 2.9 stalls so now and then): a new participant";
-    }
+    const std::string stall = participant->handshake_stall(kRejoinAfter);
+    if (stall.empty()) return false;
+    if (o.once) core::log::warn() << stall;  // not on the screen it draws
     join();
     joined = Clock::now();
     ++rejoins;

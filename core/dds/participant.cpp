@@ -404,6 +404,13 @@ std::vector<std::string> Participant::stalled_handshakes(std::chrono::steady_clo
   return impl_->peer_log.open_handshakes(older_than);
 }
 
+std::string Participant::handshake_stall(std::chrono::seconds older_than) const {
+  const std::vector<std::string> open = stalled_handshakes(older_than);
+  if (open.empty()) return "";
+  return "the DDS Security handshake with " + open.front() + " has been open for " + std::to_string(older_than.count()) +
+         " s (Fast DDS 2.9 stalls so now and then): a new participant";
+}
+
 Participant::~Participant() {
   if (impl_->participant == nullptr) return;
   impl_->participant->delete_contained_entities();

@@ -134,6 +134,10 @@ class Participant {
   // and only a new participant (a new GUID, a new handshake) gets out of it. Empty without
   // security. Thread-safe.
   std::vector<std::string> stalled_handshakes(std::chrono::steady_clock::duration older_than) const;
+  // For a caller that gives up on this participant for a new one when a handshake stalls
+  // (`ddsrl control`, `top`, a bench writer): "" when no handshake has been open `older_than`,
+  // else why, naming the first such peer, for its log line. Thread-safe.
+  std::string handshake_stall(std::chrono::seconds older_than) const;
 
   // A writer of T on topic ddsrl/<kind of T> in the run's partition with the QoS of
   // `profile_name`; on a `subtopic` of a shard, ddsrl/<kind of T>/shard-<shard>: the topics of

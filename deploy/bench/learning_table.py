@@ -54,23 +54,23 @@ REFERENCE = {"Pendulum-v1": ["demo", "mpc", "dp"], "ReactionDiffusion-v0": ["lqr
 COST_RATIO = {"ReactionDiffusion-v0": "lqr"}
 
 
-def reference_on_training_episodes(ddsrl, controller, env, seed):
-    """The controller's mean return on the 20 episodes `ddsrl train --seed seed` evaluates on."""
-    run = subprocess.run([ddsrl, "eval", "--controller", controller, "--env", env, "--episodes", "20",
-                          "--seed", str((seed - 1000) % 2**64), "--json"], capture_output=True, text=True)
-    if run.returncode != 0:
-        sys.exit(f"{controller} on {env}: {run.stderr.strip()}")
-    return json.loads(run.stdout.strip().splitlines()[-1])["eval_mean"]
-
-
-def play(ddsrl, what, episodes):
-    """The mean return of a policy file or `--controller C --env ID` on `episodes` episodes of
-    evaluation seed 7 (the same episodes for every call)."""
-    run = subprocess.run([ddsrl, "eval", *what, "--episodes", str(episodes), "--seed", "7", "--json"],
+def eval_mean(ddsrl, what, episodes, seed):
+    """The mean return of `ddsrl eval` of a policy file or of `--controller C --env ID` (`what`)
+    on `episodes` episodes of evaluation seed `seed`."""
+    run = subprocess.run([ddsrl, "eval", *what, "--episodes", str(episodes), "--seed", str(seed), "--json"],
                          capture_output=True, text=True)
     if run.returncode != 0:
         sys.exit(f"eval {' '.join(what)}: {run.stderr.strip()}")
     return json.loads(run.stdout.strip().splitlines()[-1])["eval_mean"]
+
+
+def reference_on_training_episodes(ddsrl, controller, env, seed):
+    """The controller's mean return on the 20 episodes `ddsrl train --seed seed` evaluates on."""
+    return eval_mean(ddsrl, ["--controller", controller, "--env", env], 20, (seed - 1000) % 2**64)
+
+
+# The wide evaluation's episodes: those of evaluation seed 7, the same for every policy.
+WIDE_SEED = 7
 
 
 def main():
@@ -103,7 +103,7 @@ def main():
                 sys.exit(f"{preset} seed {seed}: {run.stderr.strip()}")
             results.append(json.loads(run.stdout.strip().splitlines()[-1]))
             if a.wide:
-                wide.append(play(a.ddsrl, [policy], a.wide))
+                wide.append(eval_mean(a.ddsrl, [policy], a.wide, WIDE_SEED))
         means = [r["eval_mean"] for r in results]
         reference = ""
         if env in REFERENCE:
@@ -121,7 +121,8 @@ def main():
             wide_cell = ", ".join(f"{m:.1f}" for m in wide) + f"; median {statistics.median(wide):.1f}"
             for controller in REFERENCE.get(env, []):
                 if (controller, env) not in wide_reference:
-                    wide_reference[controller, env] = play(a.ddsrl, ["--controller", controller, "--env", env], a.wide)
+                    wide_reference[controller, env] = eval_mean(a.ddsrl, ["--controller", controller, "--env", env],
+                                                                a.wide, WIDE_SEED)
                 wide_cell += f"; {controller} %.1f" % wide_reference[controller, env]
             wide_cell += " |"
         print(f"| {env} | {algo} | {budget // 1000}k | {target if target is not None else 'see README'} | "

@@ -361,14 +361,16 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
         dropped = true;
       }
     }
-    if (dropped && coordinator_index() == self_.index) {
-      // Our part again with the round's members as they are now: a member still waiting for
-      // one we dropped drops it too and combines the same parts as we do.
-      sent_.back().members(mask());
-      gradients_->write(sent_.back(), Clock::now() + std::chrono::seconds(1));
-      last_sent = Clock::now();
+    if (dropped) {
+      if (coordinator_index() == self_.index) {
+        // Our part again with the round's members as they are now: a member still waiting for
+        // one we dropped drops it too and combines the same parts as we do.
+        sent_.back().members(mask());
+        gradients_->write(sent_.back(), Clock::now() + std::chrono::seconds(1));
+        last_sent = Clock::now();
+      }
+      continue;
     }
-    if (dropped) continue;
     if (options_.while_waiting) options_.while_waiting();
     signal_.wait_until(seen_, std::min(now + std::chrono::milliseconds(20), last_sent + kResend));
   }

@@ -40,11 +40,15 @@ def swapped(keystore, dest, role, impostor):
     return dest
 
 
-def top(ddsrl, domain, run, *extra):
-    p = subprocess.run([ddsrl, "top", "--once", "--json", "--seconds", "4", "--domain", str(domain), "--run", run,
-                        *extra], capture_output=True, text=True, timeout=60)
+def top_run(ddsrl, domain, run, *extra, seconds=4, env=None):
+    p = subprocess.run([ddsrl, "top", "--once", "--json", "--seconds", str(seconds), "--domain", str(domain), "--run",
+                        run, *extra], capture_output=True, text=True, timeout=60, env=env)
     assert p.returncode == 0, f"ddsrl top: {p.stderr}"
-    return json.loads(p.stdout.strip().splitlines()[-1])
+    return json.loads(p.stdout.strip().splitlines()[-1]), p.stderr
+
+
+def top(ddsrl, domain, run, *extra):
+    return top_run(ddsrl, domain, run, *extra)[0]
 
 
 def processes_seen(snapshot):
@@ -138,12 +142,9 @@ def test_top_joins_again_after_a_stalled_handshake(launch, ddsrl, domain, tmp_pa
     f.wait_ready(90)
     marker = tmp_path / "top-stalled-once"
     env = dict(os.environ, DDSRL_TEST_STALL_HANDSHAKE=f"top:{marker}")
-    p = subprocess.run([ddsrl, "top", "--once", "--json", "--seconds", "25", "--domain", str(domain), "--run", f.run,
-                        "--security", keystore], capture_output=True, text=True, timeout=60, env=env)
-    assert p.returncode == 0, f"ddsrl top: {p.stderr}"
+    snapshot, stderr = top_run(ddsrl, domain, f.run, "--security", keystore, seconds=25, env=env)
     assert marker.exists(), "top's first participant was the stalled one"
-    assert "a new participant" in p.stderr, f"top says it joined again: {p.stderr[-1000:]}"
-    snapshot = json.loads(p.stdout.strip().splitlines()[-1])
+    assert "a new participant" in stderr, f"top says it joined again: {stderr[-1000:]}"
     assert processes_seen(snapshot) >= 5, f"top saw the launcher, replay, learner and 2 actors: {seen_keys(snapshot)}"
     stop = control_stop(ddsrl, domain, f.run, "--security", keystore, expect=5, wait=20)
     assert stop.returncode == 0, f"the keystore's own stop was delivered: {stop.stdout} {stop.stderr}"
