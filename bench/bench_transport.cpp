@@ -297,6 +297,24 @@ class Bench {
     }
   }
 
+  // Notes the Fast DDS files that this process and the living ones of `groups` hold, and
+  // records them in the run registry when they grew, as the launcher does: if this process is
+  // SIGKILLed (~Bench never runs), the next launch or `ddsrl clean` removes them. At most once
+  // a second (it reads /proc/locks).
+  void note_locked(std::initializer_list<const std::vector<std::unique_ptr<launcher::ChildProcess>>*> groups) {
+    if (Clock::now() < next_note_) return;
+    next_note_ = Clock::now() + std::chrono::seconds(1);
+    std::set<pid_t> pids{getpid()};
+    for (const auto* group : groups) {
+      for (const auto& c : *group) {
+        if (!c->poll()) pids.insert(c->pid());
+      }
+    }
+    const std::size_t before = seen_locked_.size();
+    seen_locked_.merge(launcher::shm_files_locked_by(pids));
+    if (seen_locked_.size() != before) registry_.record(run_, domain_, seen_locked_);
+  }
+
   static bool all_exited(std::vector<std::unique_ptr<launcher::ChildProcess>>& children) {
     bool gone = true;
     for (auto& w : children) gone = w->poll() && gone;
@@ -370,6 +388,7 @@ class Bench {
         while (reader->take_each(16, [&](msg::Experience& c, std::chrono::system_clock::time_point) { count(c); }) > 0) got = true;
       }
       if (!got) {
+        note_locked({&writers});
         if (all_exited(writers)) {
           if (exited_at == Clock::time_point{}) exited_at = Clock::now();
           // Every writer waited for its acknowledgments before exiting: what is not here
@@ -436,6 +455,7 @@ class Bench {
     const auto start_deadline = Clock::now() + std::chrono::seconds(30);
     while (!(ready && requests->matched() > 0 && replies->matched() > 0) && Clock::now() < start_deadline) {
       if (all_exited(service)) throw std::runtime_error("the replay process exited at start; its log: " + file(mode + "-replay", 0, ".log"));
+      note_locked({&service});
       take_status();
       signal.wait_until(seen, Clock::now() + std::chrono::milliseconds(20));
     }
@@ -470,6 +490,7 @@ class Bench {
     };
     const auto hard_deadline = Clock::now() + std::chrono::milliseconds(static_cast<long>((a_.seconds + 60) * 1000));
     while (!all_exited(writers) && Clock::now() < hard_deadline && !core::stop_requested()) {
+      note_locked({&service, &writers});
       if (mode == "replay") serve();
       take_status();
       signal.wait_until(seen, Clock::now() + std::chrono::milliseconds(20));
@@ -533,6 +554,7 @@ class Bench {
     if (!writer->wait_for_matched(a_.param_readers, Clock::now() + std::chrono::seconds(30))) {
       throw std::runtime_error("parameter readers did not match within 30 s");
     }
+    note_locked({&readers});
     // The config's model, as its learner broadcasts it.
     const std::unique_ptr<core::Model> model = experiment::make_model(c_, experiment::problem(c_), 1);
     msg::Parameters m;
@@ -581,7 +603,8 @@ class Bench {
   std::string run_, tmp_, exe_;
   int domain_ = 0;
   launcher::RunRegistry registry_;
-  std::set<std::string> seen_locked_;  // Fast DDS files the children held when killed
+  std::set<std::string> seen_locked_;  // Fast DDS files this process and its children held
+  Clock::time_point next_note_{};      // note_locked()'s next turn
   std::uint64_t start_ns_ = 0;  // when the writers of the current mode begin
 };
 

@@ -138,6 +138,17 @@ int run_controller_eval(const EvalArgs& args) {
 }
 
 int run_eval(const EvalArgs& args) {
+  // Options that would be ignored are refused: a run that silently did something else than
+  // asked is worse than an error.
+  if (!args.controller.empty() && !args.checkpoint.empty()) {
+    throw std::runtime_error("ddsrl eval takes a policy file or --controller, not both");
+  }
+  if (args.horizon > 0 && args.controller != "ilqr" && args.controller != "mpc") {
+    throw std::runtime_error("--horizon is for --controller ilqr or mpc (dp plans the whole episode)");
+  }
+  if (args.controller.empty() && (!args.env.empty() || !args.env_options.empty())) {
+    throw std::runtime_error("--env and --set go with --controller: a policy file names its environment and options");
+  }
   if (!args.controller.empty()) return run_controller_eval(args);
   if (args.checkpoint.empty()) throw std::runtime_error("ddsrl eval needs a policy file or --controller");
   core::PolicyFile file = core::read_policy_file(args.checkpoint);

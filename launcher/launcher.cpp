@@ -100,6 +100,7 @@ class Launcher {
     log::set_source("launcher");
     // Fast DDS files of runs whose launcher was killed before it could remove them.
     const RunRegistry::Cleaned cleaned = registry_.clean_dead_runs();
+    dead_runs_files_removed_ = cleaned.files;
     if (cleaned.files > 0) {
       log::info() << "removed " << cleaned.files << " Fast DDS files of " << cleaned.runs.size() << " dead runs";
     }
@@ -796,7 +797,8 @@ class Launcher {
                           {"policy", policy_path},
                           {"ok", exit_code_ == 0},
                           {"reason", reason},
-                          {"shm_files_removed", removed}};
+                          {"shm_files_removed", removed},  // this run's, at its end
+                          {"dead_runs_shm_files_removed", dead_runs_files_removed_}};  // others', at its start
     folder_->write_summary({{"summary", summary}, {"processes", fleet_status_.processes_json(restarts())}});
     if (!failure_.empty()) {
       log::error() << "failed: " << reason;
@@ -846,6 +848,7 @@ class Launcher {
   std::unique_ptr<evaluation::Evaluator> evaluator_;
   FleetStatus fleet_status_;
   std::set<std::string> shm_locked_;  // Fast DDS lock files seen held by this run's processes
+  int dead_runs_files_removed_ = 0;   // Fast DDS files of dead runs removed at the start
   core::dds::Signal signal_;
   std::unique_ptr<core::dds::Reader<msg::Status>> status_;
   std::unique_ptr<core::dds::Reader<msg::Parameters>> params_;

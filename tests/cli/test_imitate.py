@@ -131,6 +131,12 @@ def test_expert_policy_of_another_env(run, tmp_path):
                  "swing_up=perhaps", id="bad-swing-up-option"),
     pytest.param(["--controller", "mpc", "--env", "Pendulum-v1", "--horizon", "0"], "horizon", id="zero-horizon"),
     pytest.param(["--controller", "ilqg", "--env", "Pendulum-v1"], "ilqg", id="unknown-controller"),
+    pytest.param(["--controller", "dp", "--env", "CartPole-v1"], "Pendulum-v1 has one", id="dp-other-env"),
+    pytest.param(["--controller", "dp", "--env", "Pendulum-v1", "--horizon", "5"], "--horizon is for", id="dp-horizon"),
+    pytest.param(["--controller", "lqr", "--env", "CartDoublePole-v0", "--horizon", "5"], "--horizon is for",
+                 id="lqr-horizon"),
+    pytest.param(["policy.bin", "--controller", "dp", "--env", "Pendulum-v1"], "not both", id="policy-and-controller"),
+    pytest.param(["policy.bin", "--set", "g=5"], "--env and --set go with --controller", id="policy-and-set"),
 ])
 def test_planning_controller_errors(run, args, expected):
     r = run(["eval"] + args)
