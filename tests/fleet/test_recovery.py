@@ -128,6 +128,19 @@ def test_resume(launch, fleet, ddsrl, wait_for):
     assert "removed" in r.stderr() and "dead runs" in r.stderr(), "the dead run's Fast DDS files were removed"
 
 
+def torn_files(folder):
+    """Temp files (".NAME.tmp-PID", core/io/atomic_file) in `folder` whose writer is dead."""
+    def dead(name):
+        try:
+            os.kill(int(name.rsplit(".tmp-", 1)[1]), 0)
+            return False
+        except (ValueError, ProcessLookupError):
+            return True
+        except PermissionError:
+            return False
+    return [n for n in os.listdir(folder) if ".tmp-" in n and dead(n)]
+
+
 @pytest.mark.timeout(180)
 def test_crash_mid_snapshot(launch, ddsrl, domain, configs, tmp_path, monkeypatch, wait_for):
     # The size of one learner snapshot of this config: a learner alone writes one at start.
@@ -154,8 +167,10 @@ def test_crash_mid_snapshot(launch, ddsrl, domain, configs, tmp_path, monkeypatc
         assert "learner-000000000001.snap" in line and "running as epoch 1" in line, \
             f"the previous (complete) snapshot restored: {line}"
         assert "DDSRL_TEST_CRASH_SNAPSHOT: abort after" in read(os.path.join(f.dir, "learner.log"))
+        # The aborted life's torn file is gone: the restart removes temp files whose writer is
+        # dead. (A temp file of the living learner is a snapshot being written right now.)
+        assert not torn_files(os.path.join(f.dir, "snapshots")), "no torn file left"
     finally:
         f.proc.send_signal(signal.SIGINT)
         code = f.finish(60)
     assert code == 130, f"interrupted (exit {code}: {f.summary.get('reason')})"
-    assert not [n for n in os.listdir(os.path.join(f.dir, "snapshots")) if ".tmp-" in n], "no torn file left"

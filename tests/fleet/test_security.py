@@ -68,11 +68,16 @@ def control_stop(ddsrl, domain, run, *extra, expect=1, wait=6):
 def unexpected_rejections(f, replay):
     """The replay's rejections (counters rejected_<why>) but those an actor's restart explains:
     what its killed life left in flight is refused once the roster lists the next life
-    (duplicate_sender). A secured fleet restarts an actor whose handshake stalled (Fast DDS 2.9,
-    handshake_restarts), so a run may have them."""
-    restarted = f.summary.get("restarts", {}).get("actor", 0) > 0
-    return {k: v for k, v in replay.items()
-            if k.startswith("rejected_") and v and not (k == "rejected_duplicate_sender" and restarted)}
+    (duplicate_sender), and what a learner's killed life still had waiting is superseded by its
+    next life's requests (request_superseded). A secured fleet restarts a process whose handshake
+    stalled (Fast DDS 2.9, handshake_restarts), so a run may have them."""
+    restarts = f.summary.get("restarts", {})
+    explained = set()
+    if restarts.get("actor", 0) > 0:
+        explained.add("rejected_duplicate_sender")
+    if restarts.get("learner", 0) > 0:
+        explained.add("rejected_request_superseded")
+    return {k: v for k, v in replay.items() if k.startswith("rejected_") and v and k not in explained}
 
 
 def test_secured_fleet_learns(launch, ddsrl, tmp_path):
