@@ -238,7 +238,7 @@ class Bench {
     exe_ = fs::read_symlink("/proc/self/exe").string();
     // Registered as a launcher registers its run: if this process is SIGKILLed, the next
     // launch or `ddsrl clean` removes what its participants left in /dev/shm.
-    registry_.record(run_, domain_, {});
+    registry_.record(run_, domain_, {}, tmp_);
   }
   ~Bench() {
     // Left in place when the bench fails: its error names a child's log in there.
@@ -312,7 +312,7 @@ class Bench {
     }
     const std::size_t before = seen_locked_.size();
     seen_locked_.merge(launcher::shm_files_locked_by(pids));
-    if (seen_locked_.size() != before) registry_.record(run_, domain_, seen_locked_);
+    if (seen_locked_.size() != before) registry_.record(run_, domain_, seen_locked_, tmp_);
   }
 
   static bool all_exited(std::vector<std::unique_ptr<launcher::ChildProcess>>& children) {

@@ -97,7 +97,8 @@ void add_fleet_commands(CLI::App& app, int& exit_code) {
       "clean", "remove the Fast DDS files (/dev/shm) of runs whose launcher is gone; never a live run's");
   clean->callback([&exit_code] {
     const launcher::RunRegistry::Cleaned c = launcher::RunRegistry().clean_dead_runs();
-    std::printf("removed %d Fast DDS files of %zu dead runs%s", c.files, c.runs.size(), c.runs.empty() ? "\n" : ":");
+    std::printf("removed %d Fast DDS files and %d benchmark folders of %zu dead runs%s", c.files, c.scratch_folders,
+                c.runs.size(), c.runs.empty() ? "\n" : ":");
     for (std::size_t i = 0; i < c.runs.size(); ++i) std::printf(" %s%s", c.runs[i].c_str(), i + 1 < c.runs.size() ? "," : "\n");
     exit_code = 0;
   });

@@ -4,8 +4,10 @@
 
 #include "cli/commands.hpp"
 #include "core/log.hpp"
+#include "core/signals.hpp"
 
 int main(int argc, char** argv) {
+  ddsrl::core::exit_on_stop_signals();  // the long-running commands replace it with their stop flag
   CLI::App app{"ddsrl: distributed reinforcement learning over DDS"};
   app.require_subcommand(1);
   app.footer(ddsrl::cli::kExitStatuses);

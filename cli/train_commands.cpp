@@ -121,7 +121,7 @@ void print_evaluation(const EvalArgs& args, const std::string& env, const evalua
 // A reference controller instead of a learned policy (evaluation/controllers.hpp), each control
 // step timed.
 int run_controller_eval(const EvalArgs& args) {
-  if (args.env.empty()) throw std::runtime_error("--controller needs --env");
+  if (args.env.empty()) throw CLI::ValidationError("--controller", "needs --env");
   auto step_ms = std::make_shared<std::vector<double>>();
   const evaluation::MakeAct make = [&args, step_ms](envs::Env& env) -> evaluation::ActFn {
     const evaluation::Controller controller =
@@ -139,18 +139,18 @@ int run_controller_eval(const EvalArgs& args) {
 
 int run_eval(const EvalArgs& args) {
   // Options that would be ignored are refused: a run that silently did something else than
-  // asked is worse than an error.
+  // asked is worse than an error. These are usage errors (exit 64), as CLI11's own are.
   if (!args.controller.empty() && !args.checkpoint.empty()) {
-    throw std::runtime_error("ddsrl eval takes a policy file or --controller, not both");
+    throw CLI::ValidationError("--controller", "ddsrl eval takes a policy file or --controller, not both");
   }
   if (args.horizon > 0 && args.controller != "ilqr" && args.controller != "mpc") {
-    throw std::runtime_error("--horizon is for --controller ilqr or mpc (dp plans the whole episode)");
+    throw CLI::ValidationError("--horizon", "is for --controller ilqr or mpc (dp plans the whole episode)");
   }
   if (args.controller.empty() && (!args.env.empty() || !args.env_options.empty())) {
-    throw std::runtime_error("--env and --set go with --controller: a policy file names its environment and options");
+    throw CLI::ValidationError("--env/--set", "go with --controller: a policy file names its environment and options");
   }
   if (!args.controller.empty()) return run_controller_eval(args);
-  if (args.checkpoint.empty()) throw std::runtime_error("ddsrl eval needs a policy file or --controller");
+  if (args.checkpoint.empty()) throw CLI::ValidationError("policy", "ddsrl eval needs a policy file or --controller");
   core::PolicyFile file = core::read_policy_file(args.checkpoint);
   std::string env_id;
   std::vector<std::string> options;

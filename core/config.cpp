@@ -68,8 +68,9 @@ void check_tree(const YAML::Node& root, const std::string& name) {
 
 }  // namespace
 
-ConfigNode::ConfigNode(std::shared_ptr<const std::string> file, YAML::Node node, std::string prefix)
-    : file_(std::move(file)), node_(std::move(node)), prefix_(std::move(prefix)) {}
+ConfigNode::ConfigNode(std::shared_ptr<const std::string> file, YAML::Node node, std::string prefix,
+                       std::shared_ptr<std::vector<Override>> overrides)
+    : file_(std::move(file)), overrides_(std::move(overrides)), node_(std::move(node)), prefix_(std::move(prefix)) {}
 
 namespace {
 
@@ -110,7 +111,7 @@ ConfigNode ConfigNode::load_string(const std::string& text, const std::string& n
   if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
   if (!root.IsMap()) throw ConfigError(name + ": the config must be a YAML mapping of keys to values");
   reject_duplicate_keys(root, name, "");
-  return ConfigNode(file, root, "");
+  return ConfigNode(file, root, "", std::make_shared<std::vector<Override>>());
 }
 
 ConfigNode ConfigNode::load_file(const std::string& path) {
@@ -151,16 +152,29 @@ void ConfigNode::apply_overrides(const std::vector<std::string>& items) {
       at.reset(at[path[i]]);
     }
     at[path.back()] = value;
+    overrides_->push_back({item.substr(0, eq), item});
   }
 }
 
-std::string ConfigNode::where(const YAML::Node& at) const {
+std::vector<std::string> ConfigNode::overridden() const {
+  std::vector<std::string> keys;
+  for (const Override& o : *overrides_) keys.push_back(o.key);
+  return keys;
+}
+
+std::string ConfigNode::where(const std::string& key, const YAML::Node& at) const {
+  // The last override that set this key or a mapping around it is where its value came from
+  // (a node parsed from a --set value has marks of that one-line text, not of the file).
+  const std::string dotted = prefix_ + key;
+  for (auto o = overrides_->rbegin(); o != overrides_->rend(); ++o) {
+    if (dotted == o->key || dotted.rfind(o->key + ".", 0) == 0) return *file_ + " (--set " + o->item + ")";
+  }
   const YAML::Mark mark = at.Mark();
   return *file_ + (mark.line >= 0 ? ":" + std::to_string(mark.line + 1) : std::string(" (--set)"));
 }
 
 void ConfigNode::fail(const std::string& key, const YAML::Node& at, const std::string& why) const {
-  throw ConfigError(where(at) + ": " + prefix_ + key + ": " + why);
+  throw ConfigError(where(key, at) + ": " + prefix_ + key + ": " + why);
 }
 
 bool ConfigNode::has(const std::string& key) const { return static_cast<bool>(node_[key]); }
@@ -247,7 +261,7 @@ std::vector<long> ConfigNode::integers(const std::string& key, const std::vector
 ConfigNode& ConfigNode::child(const std::string& key) {
   YAML::Node n = lookup(key);
   if (n && !n.IsMap()) fail(key, n, "expected a mapping of keys to values");
-  children_.push_back(ConfigNode(file_, n ? n : YAML::Node(YAML::NodeType::Map), prefix_ + key + "."));
+  children_.push_back(ConfigNode(file_, n ? n : YAML::Node(YAML::NodeType::Map), prefix_ + key + ".", overrides_));
   return children_.back();
 }
 
@@ -269,7 +283,7 @@ void ConfigNode::expect_all_used() const {
     if (known_.count(key) != 0) continue;
     std::string valid;
     for (const std::string& k : known_) valid += (valid.empty() ? "" : ", ") + k;
-    throw ConfigError(where(kv.first) + ": " + prefix_ + key + ": unknown key (valid here: " + valid + ")");
+    throw ConfigError(where(key, kv.first) + ": " + prefix_ + key + ": unknown key (valid here: " + valid + ")");
   }
   for (const ConfigNode& c : children_) c.expect_all_used();
 }

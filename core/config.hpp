@@ -31,8 +31,11 @@ class ConfigNode {
 
   // Applies "dotted.key=value" overrides (from --set) before anything is read; the value is
   // parsed as YAML (so 3, 0.5, true, [64, 64] keep their types). Throws ConfigError on an
-  // item without '='.
+  // item without '='. Errors about an overridden key (or one inside an overridden mapping)
+  // name the override, "--set ppo.epochs=x: ...", not a line of the file.
   void apply_overrides(const std::vector<std::string>& items);
+  // The dotted keys given with --set so far (shared by the root and its children), in order.
+  std::vector<std::string> overridden() const;
 
   bool has(const std::string& key) const;
   double number(const std::string& key, double fallback, double min, double max);
@@ -60,12 +63,19 @@ class ConfigNode {
   const std::string& file() const { return *file_; }
 
  private:
-  ConfigNode(std::shared_ptr<const std::string> file, YAML::Node node, std::string prefix);
+  struct Override {
+    std::string key;   // dotted
+    std::string item;  // as given, key=value
+  };
+  ConfigNode(std::shared_ptr<const std::string> file, YAML::Node node, std::string prefix,
+             std::shared_ptr<std::vector<Override>> overrides);
   YAML::Node lookup(const std::string& key);
   [[noreturn]] void fail(const std::string& key, const YAML::Node& at, const std::string& why) const;
-  std::string where(const YAML::Node& at) const;
+  // "FILE:LINE" for `at`, or "--set ITEM" when the dotted key (prefix_ + key) was overridden.
+  std::string where(const std::string& key, const YAML::Node& at) const;
 
   std::shared_ptr<const std::string> file_;
+  std::shared_ptr<std::vector<Override>> overrides_;
   YAML::Node node_;
   std::string prefix_;
   std::set<std::string> known_;

@@ -1,6 +1,8 @@
 #include "core/signals.hpp"
 
 #include <atomic>
+#include <unistd.h>
+
 #include <csignal>
 
 namespace ddsrl::core {
@@ -11,7 +13,16 @@ extern "C" void on_stop_signal(int sig) {
   g_signal.store(sig);
   g_stop.store(true);
 }
+extern "C" void exit_interrupted(int) { _exit(130); }
 }  // namespace
+
+void exit_on_stop_signals() {
+  struct sigaction action {};
+  action.sa_handler = exit_interrupted;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
 
 void install_stop_handlers() {
   struct sigaction action {};

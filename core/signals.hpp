@@ -5,6 +5,10 @@
 namespace ddsrl::core {
 
 void install_stop_handlers();
+// Until install_stop_handlers(): SIGINT and SIGTERM end the process at once with status 130
+// (the help's "interrupted"), not by the signal (143 for SIGTERM). For the short commands that
+// poll no flag (eval, train, env, bench env); installed first thing in main().
+void exit_on_stop_signals();
 bool stop_requested();
 void request_stop();
 // The signal that set the flag (SIGINT, SIGTERM), 0 when none did (not yet, or request_stop()).

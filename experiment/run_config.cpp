@@ -44,6 +44,18 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
     std::unique_ptr<learner::Algorithm> a = e.configure(root.child(e.name));
     if (e.name == c.algorithm_name) c.algorithm = std::move(a);
   }
+  // A section in the file may wait for another algorithm; one set on the command line is meant
+  // for this run, and silently unused it would be a mistake nobody sees.
+  for (const std::string& key : root.overridden()) {
+    const std::string section = key.substr(0, key.find('.'));
+    for (const learner::AlgorithmEntry& e : learner::algorithms()) {
+      if (e.name == section && section != c.algorithm_name) {
+        throw core::ConfigError(c.path + " (--set " + key + "): this run's algorithm is " + c.algorithm_name +
+                                ", so the " + section + " section is not used (set algorithm=" + section +
+                                " to run " + section + ")");
+      }
+    }
+  }
 
   core::ConfigNode& f = root.child("fleet");
   FleetConfig& fc = c.fleet;

@@ -127,6 +127,9 @@ class Launcher {
         if (const std::string why = core::dds::keystore_problem(fleet_.security, role); !why.empty()) {
           throw core::dds::DdsError("DDS Security: " + why);
         }
+        if (const std::string why = core::dds::keystore_identity_mismatch(fleet_.security, role); !why.empty()) {
+          throw core::dds::DdsError("DDS Security: " + why);
+        }
       }
     }
     problem_ = experiment::problem(c_);

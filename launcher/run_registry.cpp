@@ -1,11 +1,15 @@
 #include "launcher/run_registry.hpp"
 
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <cctype>
 
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string_view>
 
 #include "launcher/shm_cleanup.hpp"
 
@@ -38,12 +42,24 @@ RunRegistry::RunRegistry(std::string folder) : folder_(std::move(folder)) {
   fs::create_directories(folder_, ec);
 }
 
-void RunRegistry::record(const std::string& run, int domain, const std::set<std::string>& files) const {
-  const json entry = {{"run", run},
-                      {"domain", domain},
-                      {"launcher_pid", getpid()},
-                      {"launcher_start", process_start_time(getpid())},
-                      {"files", files}};
+bool is_scratch_folder(const std::string& path) {
+  static constexpr std::string_view kPrefix = "/tmp/ddsrl-bench-";
+  if (path.size() != kPrefix.size() + 6 || path.rfind(kPrefix, 0) != 0) return false;
+  for (char c : path.substr(kPrefix.size())) {
+    if (!std::isalnum(static_cast<unsigned char>(c))) return false;
+  }
+  struct stat st {};
+  return ::lstat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode) && st.st_uid == ::getuid();
+}
+
+void RunRegistry::record(const std::string& run, int domain, const std::set<std::string>& files,
+                         const std::string& scratch) const {
+  json entry = {{"run", run},
+                {"domain", domain},
+                {"launcher_pid", getpid()},
+                {"launcher_start", process_start_time(getpid())},
+                {"files", files}};
+  if (!scratch.empty()) entry["scratch"] = scratch;
   const fs::path path = fs::path(folder_) / (run + ".json"), tmp = fs::path(folder_) / (run + ".json.tmp");
   {
     std::ofstream out(tmp);
@@ -73,6 +89,10 @@ RunRegistry::Cleaned RunRegistry::clean_dead_runs() const {
       if (start >= 0 && process_start_time(pid) == start) continue;  // alive
       const auto files = entry.at("files").get<std::set<std::string>>();
       cleaned.files += remove_abandoned_fastdds_files(files, entry.at("domain").get<int>());
+      if (const std::string scratch = entry.value("scratch", std::string()); is_scratch_folder(scratch)) {
+        std::error_code gone;
+        if (fs::remove_all(scratch, gone) > 0) ++cleaned.scratch_folders;
+      }
       cleaned.runs.push_back(entry.at("run").get<std::string>());
     } catch (const std::exception&) {
       // Unreadable: written by something else, or torn. Leave files alone; drop the entry.

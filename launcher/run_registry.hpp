@@ -23,15 +23,19 @@ class RunRegistry {
   // The folder (created when missing); `folder` is for tests.
   explicit RunRegistry(std::string folder = "/dev/shm/ddsrl-runs");
 
-  // This process's run: records it with `files` (lock file names), replacing its entry.
+  // This process's run: records it with `files` (lock file names), replacing its entry, and
+  // its `scratch` folder if it has one (a benchmark's /tmp/ddsrl-bench-XXXXXX: removed with
+  // the files when the process is gone without forgetting its entry, i.e. was killed).
   // Errors are ignored (the registry is a safety net, never a reason to stop a run).
-  void record(const std::string& run, int domain, const std::set<std::string>& files) const;
+  void record(const std::string& run, int domain, const std::set<std::string>& files,
+              const std::string& scratch = "") const;
   // Removes the entry of `run` (after its files were cleaned).
   void forget(const std::string& run) const;
 
   struct Cleaned {
     std::vector<std::string> runs;  // dead runs whose entries were removed
     int files = 0;                  // Fast DDS files removed
+    int scratch_folders = 0;        // dead benchmarks' folders removed
   };
   // Removes the abandoned files of every run whose launcher is gone, and their entries.
   Cleaned clean_dead_runs() const;
@@ -39,6 +43,11 @@ class RunRegistry {
  private:
   std::string folder_;
 };
+
+// Whether `path` may be removed as a dead run's scratch folder: exactly /tmp/ddsrl-bench-XXXXXX
+// (mkdtemp's six characters, nothing else: an entry is a file in a shared tmpfs, and what it
+// names is removed recursively), a folder and not a link, owned by this user.
+bool is_scratch_folder(const std::string& path);
 
 // The start time of process `pid` in clock ticks since boot (/proc/PID/stat field 22), or -1
 // when there is no such process: with the pid, it names one process for ever.

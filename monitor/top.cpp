@@ -90,7 +90,7 @@ int top(const TopOptions& o) {
     } else {
       std::cout << plain_text(runs, state) << std::flush;
     }
-    return 0;
+    return core::stop_requested() ? 130 : 0;
   }
   auto next_frame = Clock::now();
   bool dirty = true;
@@ -143,7 +143,7 @@ int top(const TopOptions& o) {
         break;
     }
   }
-  return 0;
+  return 130;  // the loop ends only on the stop flag
 }
 
 }  // namespace ddsrl::monitor

@@ -21,7 +21,8 @@ struct TopOptions {
   double seconds = 2.0;  // --once: how long to listen
 };
 
-// Returns the exit status (0). Throws std::runtime_error (no terminal without --once) or
+// Returns the exit status: 0 (quit with q, or --once listened its seconds), 130 when SIGINT or
+// SIGTERM ended it (a --once listen still prints what it heard until then). Throws std::runtime_error (no terminal without --once) or
 // core::dds::DdsError.
 int top(const TopOptions& options);
 

@@ -53,6 +53,14 @@ std::string governance_xml();
 // another CA). The message names the file.
 std::string keystore_problem(const std::string& dir, const std::string& identity);
 
+// Why the certificate of identity folder `identity` is not that identity's ("" when its subject
+// is CN=ddsrl-IDENTITY, or when keystore_problem has something to say about the file): a
+// folder copied from another role. Such a certificate still authenticates (it is signed by the
+// CA), but grants only its own role's permissions, so a process using it fails later, at the
+// first writer or reader those permissions deny. The launcher refuses it before it starts a
+// process; a role started by hand warns (the permissions decide).
+std::string keystore_identity_mismatch(const std::string& dir, const std::string& identity);
+
 // The Fast DDS participant properties (name, value) that enable PKI-DH authentication,
 // Access-Permissions and AES-GCM-GMAC with `identity` of keystore `dir` (absolute file: URIs).
 std::vector<std::pair<std::string, std::string>> security_properties(const std::string& dir,

@@ -121,4 +121,21 @@ std::string keystore_problem(const std::string& dir, const std::string& identity
   return "";
 }
 
+std::string keystore_identity_mismatch(const std::string& dir, const std::string& identity) {
+  const fs::path cert_file = fs::absolute(dir).lexically_normal() / identity / "cert.pem";
+  std::string why;
+  const Cert cert = read_cert(cert_file, why);
+  if (!cert) return "";  // keystore_problem's to say
+  char cn[256] = {};
+  const int n = X509_NAME_get_text_by_NID(X509_get_subject_name(cert.get()), NID_commonName, cn, sizeof cn);
+  const std::string expected = "ddsrl-" + identity;
+  if (n > 0 && std::string(cn, static_cast<std::size_t>(n)) == expected) return "";
+  const std::string got = n > 0 ? std::string(cn, static_cast<std::size_t>(n)) : std::string();
+  const std::string role = got.rfind("ddsrl-", 0) == 0 ? got.substr(6) : "";
+  return cert_file.string() + ": is the certificate of " +
+         (role.empty() ? (got.empty() ? std::string("no common name") : "CN=" + got) : "the '" + role + "' identity") +
+         ", not of '" + identity + "' (CN=" + expected + "): the folder was copied from another role, and " +
+         "it may do only what that role's permissions grant";
+}
+
 }  // namespace ddsrl::core::dds

@@ -2,6 +2,7 @@
 
 #include <csignal>
 #include <cstring>
+#include <utility>
 #include <vector>
 
 #include "core/dds/wire.hpp"
@@ -127,6 +128,14 @@ void NodeLoop::fill(NodeWork& work, msg::Status& s) const {
   wire::set_counters(c, s);
 }
 
+bool NodeLoop::stop_pending() {
+  if (core::stop_requested()) return true;
+  const bool stop = link_.take_commands(
+      [this](std::uint64_t id, const std::string& path) { deferred_checkpoints_.emplace_back(id, path); });
+  if (stop) core::request_stop();  // run()'s loop ends; link_.stop_from() says who
+  return stop;
+}
+
 int NodeLoop::run(NodeWork& work) {
   using Clock = std::chrono::steady_clock;
   const auto checkpoint = [&](std::uint64_t id, const std::string& path) {
@@ -142,6 +151,7 @@ int NodeLoop::run(NodeWork& work) {
   while (!core::stop_requested()) {
     const bool was = checkpointed_;
     const std::uint64_t last = checkpoint_id_;
+    for (const auto& [id, path] : std::exchange(deferred_checkpoints_, {})) checkpoint(id, path);
     if (link_.take_commands(checkpoint)) break;
     if (checkpointed_ != was || checkpoint_id_ != last) link_.heartbeat(work.state(), fill_all, true);  // news at once
     const bool busy = work.step();

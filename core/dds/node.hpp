@@ -9,6 +9,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/metrics.hpp"
 #include "core/dds/identity_gate.hpp"
@@ -149,6 +151,11 @@ class NodeLoop {
   // member that is alive but still gathering its data), so that the launcher does not take it
   // for a stalled process. Call from the thread that runs run().
   void heartbeat(NodeWork& work) { link_.heartbeat(work.state(), [&](msg::Status& s) { fill(work, s); }); }
+  // For the same work: whether it should stop now, as run() would between steps (a signal,
+  // or a "stop" Control, taken here: run() then ends with that cause once step() returns).
+  // Checkpoint commands taken with it are carried out by run() after step() returns, never
+  // in the middle of one. Call from the thread that runs run().
+  bool stop_pending();
 
   const NodeId& id() const { return link_.id(); }
   // Seconds since the loop was made.
@@ -172,6 +179,7 @@ class NodeLoop {
   StopCause cause_;
   std::uint64_t checkpoint_id_ = 0;
   bool checkpoint_ok_ = false, checkpointed_ = false;
+  std::vector<std::pair<std::uint64_t, std::string>> deferred_checkpoints_;  // by stop_pending()
 };
 
 }  // namespace ddsrl::core::dds

@@ -373,6 +373,9 @@ Participant::Participant(const ParticipantOptions& options) : options_(options),
     if (const std::string why = keystore_problem(options.security, options.identity); !why.empty()) {
       throw DdsError("DDS Security: " + why);
     }
+    if (const std::string why = keystore_identity_mismatch(options.security, options.identity); !why.empty()) {
+      log::warn() << "DDS Security: " << why;
+    }
     for (const auto& [name, value] : security_properties(options.security, options.identity)) {
       qos.properties().properties().emplace_back(name, value);
     }

@@ -372,6 +372,11 @@ void LearnerGroup::combine(Op op, std::span<double> values) {
       continue;
     }
     if (options_.while_waiting) options_.while_waiting();
+    if (options_.stop_pending && options_.stop_pending()) {
+      wait_ms_ += std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+      throw Interrupted("a stop came while waiting for " + std::to_string(missing.size()) + " member(s) in round " +
+                        std::to_string(round_));
+    }
     signal_.wait_until(seen_, std::min(now + std::chrono::milliseconds(20), last_sent + kResend));
   }
   wait_ms_ += std::chrono::duration<double, std::milli>(Clock::now() - start).count();

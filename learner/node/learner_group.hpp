@@ -86,6 +86,16 @@ class LearnerGroup final : public GradientSync {
     // Called about every 20 ms while combine() waits for other members (the node's Status
     // heartbeat: a wait lasts as long as a member alive needs for its data); may be empty.
     std::function<void()> while_waiting;
+    // Asked as often: whether the process is to stop (a signal, a stop Control); then combine()
+    // throws Interrupted rather than wait on. May be empty.
+    std::function<bool()> stop_pending;
+  };
+
+  // combine() gave up waiting because the process is to stop (Options::stop_pending). The
+  // update it was part of is left unfinished: the weights are those of the round before.
+  class Interrupted : public std::runtime_error {
+   public:
+    using std::runtime_error::runtime_error;
   };
 
   // This learner can no longer be a member; the message says why. Its process should exit

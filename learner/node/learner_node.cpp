@@ -79,6 +79,7 @@ LearnerNode::LearnerNode(LearnerNodeOptions options)
       return loop_->gate().admit(role, index, incarnation);
     };
     g.while_waiting = [this] { loop_->heartbeat(*this); };
+    g.stop_pending = [this] { return loop_->stop_pending(); };
     if (restored) g.listen = std::chrono::seconds(8);  // a restart: its group is likely running
     group_ = std::make_unique<LearnerGroup>(*participant_, options_.id, g);
     attach_group();
@@ -353,6 +354,12 @@ void LearnerNode::watch_replay() {
   }
   for (const auto& [id, asked] : outstanding_) {
     if (now - asked.sent > kRequestTimeout) {
+      // With the endpoints' matches: a request writer matched to no reader (or a reply reader
+      // to no writer) is where a lasting loss would be, and the log is what is left of it.
+      std::string matched;
+      for (const auto& w : requests_) matched += (matched.empty() ? "" : ", ") + std::to_string(w->matched());
+      core::log::warn() << "a request went unanswered for 30 s: the request writer(s) match " << matched
+                        << " reader(s), the reply reader " << replies_->matched() << " writer(s)";
       reissue("a request went unanswered for 30 s");
       return;
     }
@@ -360,6 +367,17 @@ void LearnerNode::watch_replay() {
 }
 
 bool LearnerNode::step() {
+  try {
+    return step_once();
+  } catch (const LearnerGroup::Interrupted& e) {
+    // The loop ends now (the stop is pending) and finish() publishes the round before's weights.
+    core::log::info() << "update " << updates_ + 1 << " left unfinished: " << e.what();
+    updating_ = false;
+    return false;
+  }
+}
+
+bool LearnerNode::step_once() {
   snapshot_when_due();
   if (!group_member()) return false;
   // Requests go out once the replay service listens and can answer: a request or reply
@@ -677,6 +695,7 @@ void LearnerNode::fill_status(msg::Status& s) {
                      {"policy_lag", static_cast<double>(policy_lag_)},
                      {"requests_outstanding", static_cast<double>(outstanding_.size())},
                      {"requests_reissued", static_cast<double>(reissued_)},
+                     {"replies_matched", static_cast<double>(replies_->matched())},
                      {"late_replies", static_cast<double>(late_replies_)},
                      {"late_parts_dropped", static_cast<double>(late_parts_dropped_)},
                      {"pipeline_refills", static_cast<double>(refills_)},
@@ -685,6 +704,9 @@ void LearnerNode::fill_status(msg::Status& s) {
                      {"snapshots", static_cast<double>(snapshots_written_)},
                      {"snapshot_failures", static_cast<double>(snapshot_failures_)},
                      {"snapshot_ms", snapshot_ms_}};
+  for (std::size_t r = 0; r < requests_.size(); ++r) {
+    c.push_back({"requests_matched." + std::to_string(r), static_cast<double>(requests_[r]->matched())});
+  }
   if (shard_sizes_.size() > 1) {
     for (std::size_t r = 0; r < shard_sizes_.size(); ++r) {
       c.push_back({"shard_size." + std::to_string(r), static_cast<double>(std::max<std::int64_t>(0, shard_sizes_[r]))});

@@ -112,6 +112,8 @@ class LearnerNode final : public core::dds::NodeWork {
   void finish() override;
 
  private:
+  // step() but for a stop that came while waiting in a group's round (LearnerGroup::Interrupted).
+  bool step_once();
   // Asks for one batch: of every shard its part (transitions), or one rollout request of
   // `shard`'s queue.
   void request(std::uint32_t shard = 0);

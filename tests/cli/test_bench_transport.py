@@ -11,6 +11,7 @@ import os
 import re
 import shutil
 import subprocess
+import time
 
 import pytest
 
@@ -82,3 +83,42 @@ def test_a_failed_writer_leaves_the_log_its_error_names(ddsrl, domain, tmp_path)
         assert "may not publish" in open(log).read(), open(log).read()[-2000:]
     finally:
         shutil.rmtree(os.path.dirname(log), ignore_errors=True)
+
+
+@pytest.mark.timeout(120)
+def test_a_killed_bench_leaves_nothing_that_clean_does_not_remove(ddsrl, domain):
+    """SIGKILLed, the bench cannot remove its scratch folder (/tmp/ddsrl-bench-XXXXXX) or its
+    Fast DDS files; its run registry entry names both, and `ddsrl clean` removes them."""
+    p = subprocess.Popen([ddsrl, "bench", "transport", "--domain", str(domain), "--modes", "layer", "--seconds", "60"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    entry = f"/dev/shm/ddsrl-runs/bench-transport-{p.pid}.json"
+    deadline = time.monotonic() + 60
+    scratch = None
+    try:
+        # Its entry with the scratch folder and, once the writers publish, their segments.
+        while time.monotonic() < deadline and p.poll() is None:
+            try:
+                with open(entry) as f:
+                    e = json.load(f)
+                if e.get("files") and os.path.isdir(e.get("scratch", "")):
+                    scratch = e["scratch"]
+                    break
+            except (OSError, ValueError):
+                pass
+            time.sleep(0.05)
+        assert scratch, f"the bench recorded its scratch folder and Fast DDS files in {entry}"
+    finally:
+        p.kill()
+        p.wait()
+    assert re.fullmatch(r"/tmp/ddsrl-bench-\w{6}", scratch), scratch
+    assert os.path.isdir(scratch), "killed, it left its folder"
+    # Its writers die with it (PR_SET_PDEATHSIG); clean then finds no living holder.
+    for _ in range(200):
+        c = subprocess.run([ddsrl, "clean"], capture_output=True, text=True, timeout=60)
+        assert c.returncode == 0, c.stderr
+        if not os.path.exists(scratch):
+            break
+        time.sleep(0.05)  # a writer still exiting holds the run alive for clean: ask again
+    assert not os.path.exists(scratch), f"ddsrl clean removed the dead bench's folder: {c.stdout}"
+    assert not os.path.exists(entry), "and its entry"
+    assert "benchmark folders" in c.stdout, c.stdout

@@ -4,7 +4,9 @@ By hand: /usr/bin/python3 -m pytest tests/cli/test_cli_errors.py --ddsrl build/d
 """
 import json
 import os
+import signal
 import subprocess
+import time
 
 import pytest
 
@@ -187,6 +189,27 @@ def test_presets_by_name_and_config_errors(run, tmp_path):
     assert r.returncode == 64 and "no_such_preset" in r.stderr, r.stderr
 
 
+@pytest.mark.parametrize("sets, expected", [
+    (["ppo.epochs=many"], "cartpole_ppo.yaml (--set ppo.epochs=many): ppo.epochs: expected an integer"),
+    (["ppo={epochs: 0}"], "cartpole_ppo.yaml (--set ppo={epochs: 0}): ppo.epochs: 0 is out of range"),
+    (["policy.hiden=[8]"], "(--set policy.hiden=[8]): policy.hiden: unknown key"),
+    # Set for the run, but the run's algorithm is another: unused, and said so.
+    (["sac.action_bias=false"], "(--set sac.action_bias): this run's algorithm is ppo, so the sac section is not used"),
+    (["sac.action_bias=false", "algorithm=td3"], "this run's algorithm is td3, so the sac section is not used"),
+], ids=["bad-value", "inside-a-set-mapping", "unknown-key", "other-algorithm", "other-algorithm-after-switch"])
+def test_set_errors_name_the_override(run, tmp_path, preset, sets, expected):
+    r = run(["train", preset, "--run-dir", str(tmp_path / "x"), *[a for s in sets for a in ("--set", s)]])
+    assert r.returncode != 0 and expected in r.stderr, r.stderr[-500:]
+    assert ".yaml:1:" not in r.stderr, f"no line of the file is blamed for an override: {r.stderr[-500:]}"
+    assert not (tmp_path / "x").exists(), "nothing was started or written"
+
+
+def test_set_for_the_algorithm_switched_to_is_used(run, tmp_path, preset):
+    # Switching algorithm and setting the new one's section is what --set is for.
+    r = run(["train", preset, "--run-dir", str(tmp_path / "x"), "--set", "algorithm=a2c", "--set", "a2c.n_steps=0"])
+    assert r.returncode != 0 and "(--set a2c.n_steps=0): a2c.n_steps: 0 is out of range" in r.stderr, r.stderr[-500:]
+
+
 @pytest.mark.parametrize("name", ["*", "c?rtpole*", "[a-z]*", "../../x", "a/b", ".hidden", "-dash", "x" * 65])
 def test_run_names_that_are_wildcards_or_paths_are_refused(run, tmp_path, preset, name):
     # Run names are DDS partitions (which match wildcards) and folders under runs/.
@@ -246,3 +269,45 @@ def test_checkpoint_paths_outside_the_run_folder_are_refused_before_sending(run,
 def test_numbers_refuse_nan_and_out_of_range(run, args):
     r = run(args)
     assert r.returncode != 0 and args[-2] in r.stderr, f"{' '.join(args)}: {r.returncode} {r.stderr!r}"
+
+
+def _until(condition, seconds, what):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if condition():
+            return
+        time.sleep(0.02)
+    raise TimeoutError(f"no {what} within {seconds} s")
+
+
+def _catches(pid, *signals):
+    """Whether process `pid` has handlers for every one of `signals` (/proc's SigCgt mask)."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            mask = int(next(l for l in f if l.startswith("SigCgt:")).split()[1], 16)
+    except (OSError, StopIteration):
+        return False
+    return all(mask & (1 << (s - 1)) for s in signals)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_interrupted_commands_exit_130(ddsrl, domain, sig):
+    # The help's exit statuses: 130 for SIGINT or SIGTERM, whether or not the command polls a
+    # stop flag. eval polls none (it ends at once); top --once polls one and still prints what
+    # it heard.
+    ev = subprocess.Popen([ddsrl, "eval", "--controller", "mpc", "--env", "Pendulum-v1", "--episodes", "100000"],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _until(lambda: _catches(ev.pid, signal.SIGINT, signal.SIGTERM), 20, "eval's handlers")
+    ev.send_signal(sig)
+    out, err = ev.communicate(timeout=20)
+    assert ev.returncode == 130, f"eval interrupted by {sig.name}: {ev.returncode} {err[-300:]!r}"
+    top = subprocess.Popen([ddsrl, "top", "--once", "--json", "--seconds", "60", "--domain", str(domain)],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Its participant's threads start after its stop flag's handlers are in place.
+    _until(lambda: len(os.listdir(f"/proc/{top.pid}/task")) > 2, 20, "top's DDS participant")
+    started = time.monotonic()
+    top.send_signal(sig)
+    out, err = top.communicate(timeout=20)
+    assert top.returncode == 130, f"top --once interrupted by {sig.name}: {top.returncode} {err[-300:]!r}"
+    assert time.monotonic() - started < 15, "it ended when interrupted, not after its 60 s"
+    assert "runs" in json.loads(out.strip().splitlines()[-1]), f"what it heard is still printed: {out!r}"

@@ -124,23 +124,30 @@ def test_expert_policy_of_another_env(run, tmp_path):
     assert r.returncode != 0 and "imitation.expert" in r.stderr and garbage in r.stderr, r.stderr
 
 
-@pytest.mark.parametrize("args, expected", [
-    pytest.param(["--controller", "ilqr", "--env", "CartPole-v1"], "continuous action", id="ilqr-discrete"),
-    pytest.param(["--controller", "mpc", "--env", "MountainCarContinuous-v0"], "no planning cost", id="mpc-no-cost"),
+# (arguments, what stderr says, exit status): options that contradict each other are a wrong
+# command line (64, as the help's statuses say); what a controller cannot do for that
+# environment is an error of the run (1).
+@pytest.mark.parametrize("args, expected, code", [
+    pytest.param(["--controller", "ilqr", "--env", "CartPole-v1"], "continuous action", 1, id="ilqr-discrete"),
+    pytest.param(["--controller", "mpc", "--env", "MountainCarContinuous-v0"], "no planning cost", 1, id="mpc-no-cost"),
     pytest.param(["--controller", "mpc", "--env", "CartDoublePole-v0", "--set", "swing_up=perhaps"],
-                 "swing_up=perhaps", id="bad-swing-up-option"),
-    pytest.param(["--controller", "mpc", "--env", "Pendulum-v1", "--horizon", "0"], "horizon", id="zero-horizon"),
-    pytest.param(["--controller", "ilqg", "--env", "Pendulum-v1"], "ilqg", id="unknown-controller"),
-    pytest.param(["--controller", "dp", "--env", "CartPole-v1"], "Pendulum-v1 has one", id="dp-other-env"),
-    pytest.param(["--controller", "dp", "--env", "Pendulum-v1", "--horizon", "5"], "--horizon is for", id="dp-horizon"),
-    pytest.param(["--controller", "lqr", "--env", "CartDoublePole-v0", "--horizon", "5"], "--horizon is for",
+                 "swing_up=perhaps", 1, id="bad-swing-up-option"),
+    pytest.param(["--controller", "mpc", "--env", "Pendulum-v1", "--horizon", "0"], "horizon", 64, id="zero-horizon"),
+    pytest.param(["--controller", "ilqg", "--env", "Pendulum-v1"], "ilqg", 64, id="unknown-controller"),
+    pytest.param(["--controller", "dp", "--env", "CartPole-v1"], "Pendulum-v1 has one", 1, id="dp-other-env"),
+    pytest.param(["--controller", "dp", "--env", "Pendulum-v1", "--horizon", "5"], "--horizon: is for", 64,
+                 id="dp-horizon"),
+    pytest.param(["--controller", "lqr", "--env", "CartDoublePole-v0", "--horizon", "5"], "--horizon: is for", 64,
                  id="lqr-horizon"),
-    pytest.param(["policy.bin", "--controller", "dp", "--env", "Pendulum-v1"], "not both", id="policy-and-controller"),
-    pytest.param(["policy.bin", "--set", "g=5"], "--env and --set go with --controller", id="policy-and-set"),
+    pytest.param(["policy.bin", "--controller", "dp", "--env", "Pendulum-v1"], "not both", 64,
+                 id="policy-and-controller"),
+    pytest.param(["policy.bin", "--set", "g=5"], "--env/--set: go with --controller", 64, id="policy-and-set"),
+    pytest.param(["--controller", "lqr"], "--controller: needs --env", 64, id="controller-without-env"),
+    pytest.param([], "needs a policy file or --controller", 64, id="nothing-to-evaluate"),
 ])
-def test_planning_controller_errors(run, args, expected):
+def test_planning_controller_errors(run, args, expected, code):
     r = run(["eval"] + args)
-    assert r.returncode != 0 and expected in r.stderr, f"ddsrl eval {' '.join(args)}: {r.stderr!r}"
+    assert r.returncode == code and expected in r.stderr, f"ddsrl eval {' '.join(args)}: {r.returncode} {r.stderr!r}"
 
 
 def test_planning_controllers_report_their_speed(run):

@@ -67,6 +67,28 @@ TEST(Config, OverridesSetNestedKeysWithTypes) {
   EXPECT_NE(error_of([&] { root.apply_overrides({"nonsense"}); }).find("key=value"), std::string::npos);
 }
 
+TEST(Config, ErrorsInOverridesNameTheOverrideNotALineOfTheFile) {
+  // A --set value is parsed from its own one-line text: its marks are of that text, and
+  // "x.yaml:1" would point a user at the wrong place.
+  ConfigNode root = ConfigNode::load_string(kText, "x.yaml");
+  root.apply_overrides({"ppo.epochs=many", "stop={env_steps: -3}", "policy.hiden=[8]"});
+  EXPECT_EQ(error_of([&] { root.child("ppo").integer("epochs", 1, 1, 100); }),
+            "x.yaml (--set ppo.epochs=many): ppo.epochs: expected an integer");
+  EXPECT_EQ(error_of([&] { root.child("stop").integer("env_steps", 1, 1, 100); }),
+            "x.yaml (--set stop={env_steps: -3}): stop.env_steps: -3 is out of range [1, 100]");
+  EXPECT_EQ(root.overridden(), (std::vector<std::string>{"ppo.epochs", "stop", "policy.hiden"}));
+  ConfigNode typo = ConfigNode::load_string("seed: 3\n", "x.yaml");
+  typo.apply_overrides({"policy.hiden=[8]"});
+  typo.integer("seed", 1, 0, 9);
+  typo.child("policy").integers("hidden", {}, 1, 10);
+  const std::string unknown = error_of([&] { typo.expect_all_used(); });
+  EXPECT_EQ(unknown, "x.yaml (--set policy.hiden=[8]): policy.hiden: unknown key (valid here: hidden)");
+  // Keys the overrides did not touch keep their file lines.
+  ConfigNode file_only = ConfigNode::load_string(kText, "x.yaml");
+  file_only.apply_overrides({"ppo.gamma=0.9"});
+  EXPECT_EQ(error_of([&] { file_only.child("ppo").integer("epochs", 1, 1, 2); }).rfind("x.yaml:", 0), 0u);
+}
+
 TEST(Config, MalformedYamlAndMissingKeys) {
   EXPECT_NE(error_of([] { ConfigNode::load_string("a: [1, 2\n", "bad.yaml"); }).find("bad.yaml:"), std::string::npos);
   EXPECT_NE(error_of([] { ConfigNode::load_string("- 1\n- 2\n", "list.yaml"); }).find("mapping"), std::string::npos);

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <future>
 #include <optional>
 #include <thread>
@@ -168,6 +169,37 @@ TEST(LearnerGroup, ALivingMemberWaitingForItsDataIsWaitedFor) {
   EXPECT_GE(Clock::now() - quiet, fast().peer_timeout);
   EXPECT_EQ(v, std::vector<double>{4.0});
   EXPECT_EQ(m0.counter("group.dropped"), 1);
+}
+
+TEST(LearnerGroup, AStopEndsTheWaitInARound) {
+  // A stop (a signal, a stop Control) must not wait for a member that may be a minute away
+  // (absent_timeout): combine() asks stop_pending() as it waits and gives up with Interrupted.
+  LearnerGroup::Options o = fast();
+  std::atomic<bool> stop{false};
+  std::atomic<int> asked{0};
+  o.stop_pending = [&] {
+    ++asked;
+    return stop.load();
+  };
+  Member m0(0, 35, o), m1(1, 36);
+  ASSERT_TRUE(form({&m0, &m1}, 2));
+  together({&m0, &m1}, GradientSync::Op::kSum, {{1.0}, {1.0}});
+  std::vector<double> v0 = {2.0};
+  auto in_round = std::async(std::launch::async, [&] { m0.group.combine(GradientSync::Op::kSum, v0); });
+  // Learner 1 lives on (heartbeats) but does not enter the round; m0 waits, asking.
+  const auto deadline = Clock::now() + std::chrono::seconds(10);
+  while (asked.load() < 5 && Clock::now() < deadline) {
+    ASSERT_EQ(m1.advance(), LearnerGroup::Phase::kMember);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // the member's loop, polling
+  }
+  ASSERT_GE(asked.load(), 5) << "combine() asks whether to stop while it waits";
+  ASSERT_EQ(in_round.wait_for(std::chrono::seconds(0)), std::future_status::timeout) << "it still waits";
+  const auto stopped = Clock::now();
+  stop = true;
+  EXPECT_THROW(in_round.get(), LearnerGroup::Interrupted);
+  EXPECT_LT(Clock::now() - stopped, std::chrono::seconds(1)) << "at once, not after a timeout";
+  EXPECT_EQ(v0, std::vector<double>{2.0}) << "the values are left as they were";
+  EXPECT_EQ(m0.counter("group.dropped"), 0) << "nobody was dropped for it";
 }
 
 TEST(LearnerGroup, AJoinerWaitsForAMemberThatDoesNotKnowItYet) {

@@ -183,6 +183,8 @@ def test_impostors(launch, ddsrl, configs, domain, tmp_path, wait_for):
     monitor_as_control = swapped(keystore, str(tmp_path / "monitor-as-launcher"), "launcher", "monitor")
     stop = control_stop(ddsrl, domain, f.run, "--security", monitor_as_control)
     assert stop.returncode == 1 and "ddsrl/control" in stop.stderr, f"a monitor published Control: {stop.stderr}"
+    assert "is the certificate of the 'monitor' identity, not of 'launcher'" in stop.stderr, \
+        f"it warned that the folder holds another role's identity: {stop.stderr}"
     # An actor identity may not publish Parameters: a learner run with it fails at start.
     actor_as_learner = swapped(keystore, str(tmp_path / "actor-as-learner"), "learner", "actor")
     rogue = subprocess.run([ddsrl, "learner", os.path.join(configs, "cartpole_ppo.yaml"), "--run", f.run,
@@ -273,6 +275,17 @@ def test_refused_at_start(ddsrl, configs, domain, tmp_path):
                         "--domain", str(domain), "--run-dir", str(tmp_path / "run"), "--security", expired],
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 1 and "cert.pem" in p.stderr and "expired" in p.stderr, p.stderr[-400:]
+    # A role folder copied from another role authenticates (the CA signed it) but has only that
+    # role's permissions: the launcher refuses it before a process starts (it would restart
+    # the actor until it gave up), naming the folder and whose identity it holds.
+    copied = swapped(good, str(tmp_path / "actor-is-monitor"), "actor", "monitor")
+    p = subprocess.run([ddsrl, "launch", os.path.join(configs, "cartpole_ppo.yaml"), "--run", "refused-copied",
+                        "--domain", str(domain), "--run-dir", str(tmp_path / "run-copied"), "--security", copied],
+                       capture_output=True, text=True, timeout=60)
+    named = os.path.join(copied, "actor", "cert.pem")
+    assert p.returncode == 1 and f"{named}: is the certificate of the 'monitor' identity, not of 'actor'" in p.stderr, \
+        p.stderr[-400:]
+    assert not (tmp_path / "run-copied" / "actor-0.log").exists(), "no process was started"
 
 
 @pytest.mark.timeout(120)
