@@ -265,7 +265,7 @@ ddsrl_pytest(install fleet/test_install.py "" 310 DOMAIN 112)
 # DDS Security (tests/fleet/test_security.py): a secured fleet against impostors on its domain,
 # credentials refused at start, `ddsrl security init` on hostile folders.
 ddsrl_pytest(fleet_security_learns fleet/test_security.py "test_secured_fleet_learns" 270 DOMAIN 200)
-ddsrl_pytest(fleet_security_impostors fleet/test_security.py "test_impostors" 330 DOMAIN 203)
+ddsrl_pytest(fleet_security_impostors fleet/test_security.py "test_impostors" 420 DOMAIN 203)
 ddsrl_pytest(fleet_security_handshake_stall fleet/test_security.py "test_handshake_stall" 270 DOMAIN 204)
 ddsrl_pytest(fleet_security_top_rejoins fleet/test_security.py "test_top_joins_again_after_a_stalled_handshake" 270
              DOMAIN 206)

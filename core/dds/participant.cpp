@@ -5,6 +5,7 @@
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
@@ -120,9 +121,33 @@ constexpr const char* kReaderProfiles[] = {profile::kExperienceReader, profile::
                                            profile::kStatusReader,     profile::kControlReader,
                                            profile::kGroupReader};
 
+// Fast DDS's own log lines (its default consumer writes them to stdout, colored) go into this
+// process's log instead, on stderr: stdout is a command's output (`top --once --json` prints
+// one JSON object there, and a Fast DDS error printed after it broke its last line), and the
+// lines belong beside ours in a role's log file. Fast DDS calls Consume() from its logging
+// thread; core::log is thread-safe.
+class FastDdsLogBridge final : public fdds::LogConsumer {
+ public:
+  void Consume(const fdds::Log::Entry& e) override {
+    const log::Level level = e.kind == fdds::Log::Kind::Error     ? log::Level::kError
+                             : e.kind == fdds::Log::Kind::Warning ? log::Level::kWarn
+                                                                  : log::Level::kDebug;
+    log::write(level, "Fast DDS [" + std::string(e.context.category ? e.context.category : "") + "] " + e.message);
+  }
+};
+
+void route_fastdds_log() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    fdds::Log::ClearConsumers();
+    fdds::Log::RegisterConsumer(std::make_unique<FastDdsLogBridge>());
+  });
+}
+
 }  // namespace
 
 void load_qos_file(const std::string& qos_file) {
+  route_fastdds_log();  // the XML parser logs its errors
   std::lock_guard<std::mutex> lock(loaded_mutex());
   // Fast DDS keeps profiles in one process-wide registry keyed by name, so a second file
   // with the same profile names cannot be loaded beside the first.
@@ -348,6 +373,7 @@ void without_shared_memory(fdds::DomainParticipantQos& qos) {
 }  // namespace
 
 Participant::Participant(const ParticipantOptions& options) : options_(options), impl_(std::make_unique<Impl>()) {
+  route_fastdds_log();
   if (options.all_runs) {
     if (!options.run.empty()) throw DdsError("a participant of all runs takes no run name ('" + options.run + "')");
   } else if (const std::string why = run_name_problem(options.run); !why.empty()) {

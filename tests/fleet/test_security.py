@@ -20,6 +20,7 @@ process joins, with an error naming the file. test_init_hostile: what `security 
 import json
 import os
 import shutil
+import signal
 import subprocess
 
 import pytest
@@ -156,14 +157,32 @@ def test_top_joins_again_after_a_stalled_handshake(launch, ddsrl, domain, tmp_pa
     assert f.finish(60) == 3
 
 
-@pytest.mark.timeout(300)
+def fleet_without_restarts(launch, name, *args):
+    """A fleet (launch(name, *args)) ready without having restarted a process at its start, or
+    the second one tried. Fast DDS 2.9 defect (README "Security", known defects): after the
+    launcher restarted a secured process whose handshake with the launcher alone had stalled
+    while it already worked with the replay and learner, a secured participant that joins
+    later may authenticate with the replay and learner and still never get their Status. The
+    stall and its restart have tests of their own (fleet_security_handshake_stall); this one
+    is about newcomers."""
+    for attempt in range(2):
+        f = launch(f"{name}{attempt}" if attempt else name, *args)
+        f.wait_ready(90)
+        restarted = "restarting in" in open(os.path.join(f.dir, "launcher.log")).read()
+        if not restarted or attempt == 1:
+            return f
+        print(f"{f.run} restarted a process at its start: stopped, another fleet tried")
+        f.proc.send_signal(signal.SIGINT)
+        assert f.finish(60) == 130, f.summary
+
+
+@pytest.mark.timeout(400)
 def test_impostors(launch, ddsrl, configs, domain, tmp_path, wait_for):
     keystore = init(ddsrl, str(tmp_path / "keystore"))
     other = init(ddsrl, str(tmp_path / "other-ca"))
     # No target and a budget it never reaches: it runs until the legitimate stop at the end.
-    f = launch("secure", "cartpole_ppo.yaml", "--actors", "2", "--security", keystore, "--set", "eval.every=0",
-               "--set", "stop.env_steps=1000000000")
-    f.wait_ready(90)
+    f = fleet_without_restarts(launch, "secure", "cartpole_ppo.yaml", "--actors", "2", "--security", keystore, "--set",
+                               "eval.every=0", "--set", "stop.env_steps=1000000000")
     alive = lambda: f.proc.poll() is None
 
     # The run's own monitor sees it (so that silence below is security, not a broken test).
@@ -286,6 +305,15 @@ def test_refused_at_start(ddsrl, configs, domain, tmp_path):
     assert p.returncode == 1 and f"{named}: is the certificate of the 'monitor' identity, not of 'actor'" in p.stderr, \
         p.stderr[-400:]
     assert not (tmp_path / "run-copied" / "actor-0.log").exists(), "no process was started"
+    # By hand, such a folder warns and its permissions decide: a monitor's may not publish
+    # Control. Fast DDS's own error lines go to stderr with ours, never to stdout (a command's
+    # output: `top --once --json` prints its one JSON object there).
+    as_launcher = swapped(good, str(tmp_path / "launcher-is-monitor"), "launcher", "monitor")
+    p = subprocess.run([ddsrl, "control", "stop", "--run", "refused", "--domain", str(domain), "--wait", "0.5",
+                        "--security", as_launcher], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 1 and "is the certificate of the 'monitor' identity, not of 'launcher'" in p.stderr, p.stderr
+    assert "may not publish" in p.stderr and "] Fast DDS [SECURITY] ddsrl/control topic not found" in p.stderr, p.stderr
+    assert p.stdout == "", f"nothing on stdout: {p.stdout!r}"
 
 
 @pytest.mark.timeout(120)
