@@ -265,18 +265,13 @@ ddsrl_pytest(install fleet/test_install.py "" 310 DOMAIN 112)
 # DDS Security (tests/fleet/test_security.py): a secured fleet against impostors on its domain,
 # credentials refused at start, `ddsrl security init` on hostile folders.
 ddsrl_pytest(fleet_security_learns fleet/test_security.py "test_secured_fleet_learns" 270 DOMAIN 200)
-ddsrl_pytest(fleet_security_impostors fleet/test_security.py "test_impostors" 420 DOMAIN 203)
+ddsrl_pytest(fleet_security_impostors fleet/test_security.py "test_impostors" 480 DOMAIN 203)
 ddsrl_pytest(fleet_security_handshake_stall fleet/test_security.py "test_handshake_stall" 270 DOMAIN 204)
 ddsrl_pytest(fleet_security_top_rejoins fleet/test_security.py "test_top_joins_again_after_a_stalled_handshake" 270
              DOMAIN 206)
 ddsrl_pytest(fleet_security_shards fleet/test_security.py "test_secured_shards" 270 DOMAIN 169)
-# Known defect, not yet fixed: with the handshake-stall remedies (README "Security") this test
-# still failed 2 of 13 runs here, both times a participant started during the run whose
-# handshake with one fleet process never ended: the secured `ddsrl top`, and `ddsrl control`
-# through all three of its participants. Until that is solved it runs on demand (ctest -L known_stall), not in
-# deploy/test.sh, so that the suite is not flaky; fleet_security_learns and
-# fleet_security_handshake_stall cover a secured fleet learning and getting past a stall.
-set_tests_properties(fleet_security_impostors PROPERTIES LABELS known_stall)
+# fleet_security_impostors ran on demand only (label known_stall) until 2026-12-22, when the
+# causes of its two failures caught (README "Security") were fixed or worked around.
 ddsrl_pytest(security_refused fleet/test_security.py "test_refused_at_start" 230 DOMAIN 201)
 ddsrl_pytest(security_init fleet/test_security.py "test_init_hostile" 150 DOMAIN 202)
 

@@ -542,11 +542,12 @@ void LearnerNode::rollout_reply(msg::SampleReply& reply) {
   wire::to_rollout(use, options_.problem.network.discrete, rollout_);
   const float progress = std::max(
       0.0f, 1.0f - static_cast<float>(consumed_steps_) / static_cast<float>(options_.problem.total_env_steps));
+  if (group_) begin_group_update();
+  rollout_learner_->learn(rollout_, progress, metrics_);
+  // Counted once the update is made (a stop may interrupt a group's: LearnerGroup::Interrupted).
   // A group's update is every learner's rollout together: the schedules run as for one
   // learner on all of them (and alike in every member).
   consumed_steps_ += static_cast<std::uint64_t>(rollout_.size()) * static_cast<std::uint64_t>(options_.learners);
-  if (group_) begin_group_update();
-  rollout_learner_->learn(rollout_, progress, metrics_);
   waiting_chunks_.erase(waiting_chunks_.begin(), waiting_chunks_.begin() + static_cast<long>(need));
   updated();
 }

@@ -159,24 +159,24 @@ def test_top_joins_again_after_a_stalled_handshake(launch, ddsrl, domain, tmp_pa
 
 def fleet_without_restarts(launch, name, *args):
     """A fleet (launch(name, *args)) ready without having restarted a process at its start, or
-    the second one tried. Fast DDS 2.9 defect (README "Security", known defects): after the
+    the third one tried. Fast DDS 2.9 defect (README "Security", known defects): after the
     launcher restarted a secured process whose handshake with the launcher alone had stalled
     while it already worked with the replay and learner, a secured participant that joins
     later may authenticate with the replay and learner and still never get their Status. The
     stall and its restart have tests of their own (fleet_security_handshake_stall); this one
     is about newcomers."""
-    for attempt in range(2):
+    for attempt in range(3):
         f = launch(f"{name}{attempt}" if attempt else name, *args)
         f.wait_ready(90)
         restarted = "restarting in" in open(os.path.join(f.dir, "launcher.log")).read()
-        if not restarted or attempt == 1:
+        if not restarted or attempt == 2:
             return f
         print(f"{f.run} restarted a process at its start: stopped, another fleet tried")
         f.proc.send_signal(signal.SIGINT)
         assert f.finish(60) == 130, f.summary
 
 
-@pytest.mark.timeout(400)
+@pytest.mark.timeout(460)
 def test_impostors(launch, ddsrl, configs, domain, tmp_path, wait_for):
     keystore = init(ddsrl, str(tmp_path / "keystore"))
     other = init(ddsrl, str(tmp_path / "other-ca"))
