@@ -1,8 +1,8 @@
 #include "core/signals.hpp"
 
-#include <atomic>
 #include <unistd.h>
 
+#include <atomic>
 #include <csignal>
 
 namespace ddsrl::core {
@@ -14,23 +14,19 @@ extern "C" void on_stop_signal(int sig) {
   g_stop.store(true);
 }
 extern "C" void exit_interrupted(int) { _exit(130); }
+
+void on_sigint_and_sigterm(void (*handler)(int)) {
+  struct sigaction action {};
+  action.sa_handler = handler;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
 }  // namespace
 
-void exit_on_stop_signals() {
-  struct sigaction action {};
-  action.sa_handler = exit_interrupted;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-}
+void exit_on_stop_signals() { on_sigint_and_sigterm(exit_interrupted); }
 
-void install_stop_handlers() {
-  struct sigaction action {};
-  action.sa_handler = on_stop_signal;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-}
+void install_stop_handlers() { on_sigint_and_sigterm(on_stop_signal); }
 
 bool stop_requested() { return g_stop.load(); }
 void request_stop() { g_stop.store(true); }
