@@ -24,7 +24,17 @@ void on_sigint_and_sigterm(void (*handler)(int)) {
 }
 }  // namespace
 
-void exit_on_stop_signals() { on_sigint_and_sigterm(exit_interrupted); }
+void exit_on_stop_signals() {
+  // SIGTERM only: SIGINT keeps its default, death by the signal, which a shell shows as 130
+  // too and which ends a script's loop on Ctrl-C (bash goes on when a child exits on it). A
+  // signal ignored on entry (a background job of a script) stays ignored.
+  struct sigaction old {};
+  if (sigaction(SIGTERM, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) return;
+  struct sigaction action {};
+  action.sa_handler = exit_interrupted;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGTERM, &action, nullptr);
+}
 
 void install_stop_handlers() { on_sigint_and_sigterm(on_stop_signal); }
 

@@ -90,8 +90,9 @@ RunRegistry::Cleaned RunRegistry::clean_dead_runs() const {
       const auto files = entry.at("files").get<std::set<std::string>>();
       cleaned.files += remove_abandoned_fastdds_files(files, entry.at("domain").get<int>());
       if (const std::string scratch = entry.value("scratch", std::string()); is_scratch_folder(scratch)) {
-        std::error_code gone;
-        if (fs::remove_all(scratch, gone) > 0) ++cleaned.scratch_folders;
+        std::error_code failed;
+        fs::remove_all(scratch, failed);
+        if (!failed) ++cleaned.scratch_folders;
       }
       cleaned.runs.push_back(entry.at("run").get<std::string>());
     } catch (const std::exception&) {

@@ -162,6 +162,9 @@ int NodeLoop::run(NodeWork& work) {
     signal_.wait_until(seen, std::min(from + std::chrono::milliseconds(50), work.wake_by()));
     waited_ += std::chrono::duration<double>(Clock::now() - from).count();
   }
+  // Checkpoints that came with the stop, or while a step waited (stop_pending()): the control
+  // tool waits for their outcome.
+  for (const auto& [id, path] : std::exchange(deferred_checkpoints_, {})) checkpoint(id, path);
   if (link_.stop_from()) {
     cause_.kind = StopCause::kControl;
     cause_.by = *link_.stop_from();

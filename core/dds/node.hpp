@@ -153,8 +153,8 @@ class NodeLoop {
   void heartbeat(NodeWork& work) { link_.heartbeat(work.state(), [&](msg::Status& s) { fill(work, s); }); }
   // For the same work: whether it should stop now, as run() would between steps (a signal,
   // or a "stop" Control, taken here: run() then ends with that cause once step() returns).
-  // Checkpoint commands taken with it are carried out by run() after step() returns, never
-  // in the middle of one. Call from the thread that runs run().
+  // Checkpoint commands taken with it are carried out by run() after step() returns (before
+  // finish() when it stops), never in the middle of a step. Call from the thread that runs run().
   bool stop_pending();
 
   const NodeId& id() const { return link_.id(); }

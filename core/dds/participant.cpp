@@ -139,6 +139,9 @@ class FastDdsLogBridge final : public fdds::LogConsumer {
 void route_fastdds_log() {
   static std::once_flag once;
   std::call_once(once, [] {
+    // core::log's state, a function-local static, made now so that it is destroyed after the
+    // participant factory, whose destructor drains Fast DDS's queue through Consume().
+    (void)log::level();
     fdds::Log::ClearConsumers();
     fdds::Log::RegisterConsumer(std::make_unique<FastDdsLogBridge>());
   });

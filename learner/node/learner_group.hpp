@@ -92,7 +92,9 @@ class LearnerGroup final : public GradientSync {
   };
 
   // combine() gave up waiting because the process is to stop (Options::stop_pending). The
-  // update it was part of is left unfinished: the weights are those of the round before.
+  // update it was part of is left unfinished: the weights are those of this learner's last
+  // completed round (an update of several rounds, PPO's minibatches, may be partly made), and
+  // another member may have completed one round more before its own stop.
   class Interrupted : public std::runtime_error {
    public:
     using std::runtime_error::runtime_error;

@@ -112,13 +112,14 @@ def test_a_killed_bench_leaves_nothing_that_clean_does_not_remove(ddsrl, domain)
         p.wait()
     assert re.fullmatch(r"/tmp/ddsrl-bench-\w{6}", scratch), scratch
     assert os.path.isdir(scratch), "killed, it left its folder"
-    # Its writers die with it (PR_SET_PDEATHSIG); clean then finds no living holder.
-    for _ in range(200):
-        c = subprocess.run([ddsrl, "clean"], capture_output=True, text=True, timeout=60)
-        assert c.returncode == 0, c.stderr
-        if not os.path.exists(scratch):
-            break
-        time.sleep(0.05)  # a writer still exiting holds the run alive for clean: ask again
+    files = [os.path.join("/dev/shm", n) for n in e["files"]]
+    assert any(os.path.exists(f) for f in files), f"killed, it left its Fast DDS files: {files}"
+    # Its writers die with it (PR_SET_PDEATHSIG); a segment is removed only when nobody holds
+    # it (Fast DDS's lock test), so the first clean may leave one a writer still held.
+    c = subprocess.run([ddsrl, "clean"], capture_output=True, text=True, timeout=60)
+    assert c.returncode == 0, c.stderr
     assert not os.path.exists(scratch), f"ddsrl clean removed the dead bench's folder: {c.stdout}"
     assert not os.path.exists(entry), "and its entry"
-    assert "benchmark folders" in c.stdout, c.stdout
+    removed = re.search(r"removed (\d+) Fast DDS files and (\d+) benchmark folders", c.stdout)
+    assert removed and int(removed.group(1)) >= 1 and int(removed.group(2)) >= 1, c.stdout
+    assert f"bench-transport-{p.pid}" in c.stdout, f"the dead run is named: {c.stdout}"

@@ -292,22 +292,32 @@ def _catches(pid, *signals):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_interrupted_commands_exit_130(ddsrl, domain, sig):
-    # The help's exit statuses: 130 for SIGINT or SIGTERM, whether or not the command polls a
-    # stop flag. eval polls none (it ends at once); top --once polls one and still prints what
-    # it heard.
+    # The help's exit statuses: 130 for SIGINT or SIGTERM. eval polls no stop flag: SIGTERM
+    # ends it with 130 (not by the signal, 143), SIGINT by the signal, which a shell shows as
+    # 130 and which ends a script's loop on Ctrl-C. top --once polls one, exits 130 and still
+    # prints what it heard.
     ev = subprocess.Popen([ddsrl, "eval", "--controller", "mpc", "--env", "Pendulum-v1", "--episodes", "100000"],
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    _until(lambda: _catches(ev.pid, signal.SIGINT, signal.SIGTERM), 20, "eval's handlers")
-    ev.send_signal(sig)
-    out, err = ev.communicate(timeout=20)
-    assert ev.returncode == 130, f"eval interrupted by {sig.name}: {ev.returncode} {err[-300:]!r}"
+    try:
+        _until(lambda: _catches(ev.pid, signal.SIGTERM), 20, "eval's SIGTERM handler")
+        ev.send_signal(sig)
+        out, err = ev.communicate(timeout=20)
+    finally:
+        ev.kill()
+        ev.wait()
+    expected = 130 if sig == signal.SIGTERM else -signal.SIGINT
+    assert ev.returncode == expected, f"eval interrupted by {sig.name}: {ev.returncode} {err[-300:]!r}"
     top = subprocess.Popen([ddsrl, "top", "--once", "--json", "--seconds", "60", "--domain", str(domain)],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    # Its participant's threads start after its stop flag's handlers are in place.
-    _until(lambda: len(os.listdir(f"/proc/{top.pid}/task")) > 2, 20, "top's DDS participant")
-    started = time.monotonic()
-    top.send_signal(sig)
-    out, err = top.communicate(timeout=20)
+    try:
+        # Its participant's threads start after its stop flag's handlers are in place.
+        _until(lambda: len(os.listdir(f"/proc/{top.pid}/task")) > 2, 20, "top's DDS participant")
+        started = time.monotonic()
+        top.send_signal(sig)
+        out, err = top.communicate(timeout=20)
+    finally:
+        top.kill()
+        top.wait()
     assert top.returncode == 130, f"top --once interrupted by {sig.name}: {top.returncode} {err[-300:]!r}"
     assert time.monotonic() - started < 15, "it ended when interrupted, not after its 60 s"
     assert "runs" in json.loads(out.strip().splitlines()[-1]), f"what it heard is still printed: {out!r}"
