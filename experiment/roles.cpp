@@ -80,14 +80,6 @@ learner::LearnerNodeOptions learner_options(const RunConfig& c, const FleetArgs&
   o.id = node_id(a, "learner");
   o.algorithm = c.algorithm;
   o.learners = c.fleet.learners;
-  if (o.learners > 1 && !a.security.empty() && c.algorithm->experience() == core::ExperienceKind::kTransitions) {
-    // Seen here: a secured DQN group whose learner 1 restarted at its start stopped for good
-    // after 256 rounds, learner 0's requests never reaching the replay (1 of 2 runs; README,
-    // Data-parallel learners). Secured on-policy groups are tested (fleet_learners_secured).
-    throw core::ConfigError(c.path + ": fleet.learners " + std::to_string(o.learners) + " with --security and algorithm " +
-                            c.algorithm_name + " is not supported yet: such a group stopped for good after a "
-                            "learner's restart (README, Data-parallel learners); on-policy groups (ppo) are supported");
-  }
   if (o.learners > 1) {
     // Each of L learners trains on its part of every batch (checked when the config loaded).
     std::string why;

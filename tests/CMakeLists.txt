@@ -210,7 +210,7 @@ ddsrl_pytest(fleet_learner_killed_ppo fleet/test_learners.py "test_learner_kille
 ddsrl_pytest(fleet_learners_refused fleet/test_learners.py "test_learners_refused" 120 DOMAIN 173)
 ddsrl_pytest(fleet_learners_shards fleet/test_learners.py "test_learners_with_shards" 330 DOMAIN 175)
 ddsrl_pytest(fleet_learners_secured fleet/test_learners.py "test_learners_secured" 390 DOMAIN 176)
-ddsrl_pytest(fleet_learners_secured_dqn_refused fleet/test_learners.py "test_learners_secured_dqn_refused" 180 DOMAIN 179)
+ddsrl_pytest(fleet_learners_secured_dqn fleet/test_learners.py "test_learners_secured_dqn" 390 DOMAIN 179)
 ddsrl_pytest(fleet_learners_actor_stalled fleet/test_learners.py "test_learners_actor_stalled" 390 DOMAIN 177)
 
 # A fleet across three network namespaces over UDP, and the same through a lossy transport.
@@ -233,6 +233,7 @@ endforeach()
 # The replay survives: SIGKILLed mid-run, and with its newest snapshot corrupt
 # (tests/fleet/test_replay_recovery.py; zero transitions lost, 475 reached).
 ddsrl_pytest(fleet_replay_sigkill fleet/test_replay_recovery.py "test_replay_sigkill" 330 DOMAIN 117)
+ddsrl_pytest(fleet_replay_silent_reconnect fleet/test_replay_recovery.py "test_replay_silent_reconnect" 320 DOMAIN 113)
 ddsrl_pytest(fleet_replay_corrupt_truncate fleet/test_replay_recovery.py "test_replay_corrupt_snapshot[truncate]" 330
              DOMAIN 118)
 ddsrl_pytest(fleet_replay_corrupt_flip fleet/test_replay_recovery.py "test_replay_corrupt_snapshot[flip]" 330

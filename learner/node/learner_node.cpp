@@ -40,21 +40,12 @@ LearnerNode::LearnerNode(LearnerNodeOptions options)
   if (options_.replay_shards < 1 || options_.replay_shards > core::kMaxReplayShards) {
     throw std::invalid_argument("replay_shards must be 1.." + std::to_string(core::kMaxReplayShards));
   }
-  const auto shards = static_cast<std::uint32_t>(options_.replay_shards);
-  for (std::uint32_t r = 0; r < shards; ++r) {
-    const int topic = shards > 1 ? static_cast<int>(r) : core::dds::kUnsharded;
-    requests_.push_back(participant_->writer<msg::SampleRequest>(core::dds::profile::kRequestWriter, topic));
-    priorities_.push_back(participant_->writer<msg::Priorities>(core::dds::profile::kRequestWriter, topic));
-  }
-  shard_sizes_.assign(shards, -1);
-  answered_.assign(shards, false);
   if (options_.learners < 1 || options_.learners > LearnerGroup::kMaxLearners) {
     throw std::invalid_argument("learners must be 1.." + std::to_string(LearnerGroup::kMaxLearners));
   }
-  // A learner of several gets the replies to its own requests only.
-  replies_ = participant_->reader<msg::SampleReply>(
-      core::dds::profile::kReplyReader, &signal_,
-      options_.learners > 1 ? core::dds::Subtopic::learner(static_cast<int>(options_.id.index)) : core::dds::Subtopic{});
+  make_replay_endpoints();
+  shard_sizes_.assign(requests_.size(), -1);
+  answered_.assign(requests_.size(), false);
   progress_ = participant_->reader<msg::ReplayProgress>(core::dds::profile::kStatusReader, &signal_);
   bool restored = false;
   if (!options_.snapshot_dir.empty()) {
@@ -222,6 +213,40 @@ void LearnerNode::finish() {
 
 LearnerNode::~LearnerNode() = default;
 
+void LearnerNode::make_replay_endpoints() {
+  const auto shards = static_cast<std::uint32_t>(options_.replay_shards);
+  for (std::uint32_t r = 0; r < shards; ++r) {
+    const int topic = shards > 1 ? static_cast<int>(r) : core::dds::kUnsharded;
+    requests_.push_back(participant_->writer<msg::SampleRequest>(core::dds::profile::kRequestWriter, topic));
+    priorities_.push_back(participant_->writer<msg::Priorities>(core::dds::profile::kRequestWriter, topic));
+  }
+  // A learner of several gets the replies to its own requests only.
+  replies_ = participant_->reader<msg::SampleReply>(
+      core::dds::profile::kReplyReader, &signal_,
+      options_.learners > 1 ? core::dds::Subtopic::learner(static_cast<int>(options_.id.index)) : core::dds::Subtopic{});
+}
+
+void LearnerNode::reconnect_replay(const std::string& why) {
+  core::log::warn() << why << ": making the request writer(s) and the reply reader anew (new matches and, with "
+                    << "DDS Security, new keys); asking again once they match";
+  ++reconnects_;
+  for (const auto& [id, asked] : outstanding_) asked_again_.emplace(id, asked.shard);
+  while (asked_again_.size() > kMaxAskedAgain) asked_again_.erase(asked_again_.begin());
+  reissued_ += outstanding_.size();
+  outstanding_.clear();
+  for (auto& [id, b] : batches_) b.live = false;
+  while (batches_.size() > kMaxBatchesKept) retire_batch(batches_.begin()->first);
+  replies_.reset();
+  requests_.clear();
+  priorities_.clear();
+  make_replay_endpoints();
+  requested_ = false;  // step() waits for the matches and fills the pipeline, as at the start
+  answered_.assign(requests_.size(), false);
+  first_reply_wait_ = std::chrono::seconds(1);
+  reconnect_after_ = std::min<Clock::duration>(2 * reconnect_after_, kReconnectAtMost);
+  last_reply_at_ = Clock::now();
+}
+
 int LearnerNode::run() {
   // Version 0: actors start at once, and late joiners get it (transient-local). A group's
   // first version comes when it forms (group_member()).
@@ -352,6 +377,15 @@ void LearnerNode::watch_replay() {
     reissue("no update for 10 s");
     return;
   }
+  if (kind_ == core::ExperienceKind::kTransitions && !outstanding_.empty() && now - last_reply_at_ > reconnect_after_) {
+    std::string matched;
+    for (const auto& w : requests_) matched += (matched.empty() ? "" : ", ") + std::to_string(w->matched());
+    reconnect_replay("no reply of the replay for " +
+                     std::to_string(std::chrono::duration_cast<std::chrono::seconds>(now - last_reply_at_).count()) +
+                     " s while asking (the request writer(s) match " + matched + " reader(s), the reply reader " +
+                     std::to_string(replies_->matched()) + " writer(s))");
+    return;
+  }
   for (const auto& [id, asked] : outstanding_) {
     if (now - asked.sent > kRequestTimeout) {
       // With the endpoints' matches: a request writer matched to no reader (or a reply reader
@@ -400,6 +434,7 @@ bool LearnerNode::step_once() {
     }
     fill_pipeline();
     requested_ = true;
+    last_reply_at_ = Clock::now();
     core::log::debug() << "the replay matched after " << loop_->seconds() << " s: " << options_.inflight << " requests out";
     requested_at_ = Clock::now();
     last_update_ = requested_at_;
@@ -431,6 +466,8 @@ bool LearnerNode::step_once() {
     ++rejected_["reply_wrong_shard"];
     return true;
   }
+  last_reply_at_ = Clock::now();
+  reconnect_after_ = kReconnectAfter;
   const bool on_time = outstanding != outstanding_.end();
   if (on_time) {
     outstanding_.erase(outstanding);
@@ -697,6 +734,7 @@ void LearnerNode::fill_status(msg::Status& s) {
                      {"requests_outstanding", static_cast<double>(outstanding_.size())},
                      {"requests_reissued", static_cast<double>(reissued_)},
                      {"replies_matched", static_cast<double>(replies_->matched())},
+                     {"replay_reconnects", static_cast<double>(reconnects_)},
                      {"late_replies", static_cast<double>(late_replies_)},
                      {"late_parts_dropped", static_cast<double>(late_parts_dropped_)},
                      {"pipeline_refills", static_cast<double>(refills_)},

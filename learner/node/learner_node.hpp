@@ -158,6 +158,14 @@ class LearnerNode final : public core::dds::NodeWork {
   // a failed snapshot never stops the learner).
   std::string write_snapshot(const char* why);
   void snapshot_when_due();
+  // The endpoints to the replay (shards): request and priorities writers, the reply reader.
+  void make_replay_endpoints();
+  // Makes them anew and asks again once they match, as at the start: a one-way loss that
+  // lasts (Fast DDS 2.9 with DDS Security now and then stops delivering one writer's samples
+  // to one reader while the other direction works: README "Data-parallel learners") is left
+  // behind with the old endpoints, the new ones match and exchange keys afresh. Requests still
+  // open stay acceptable as late answers.
+  void reconnect_replay(const std::string& why);
   double idle_fraction() const;  // of the time since the first request, spent waiting
 
   LearnerNodeOptions options_;
@@ -200,6 +208,14 @@ class LearnerNode final : public core::dds::NodeWork {
   std::chrono::steady_clock::time_point refilled_at_{};
   double next_match_report_ = 0.0;  // loop seconds of the next "no replay yet" warning
   static constexpr std::chrono::seconds kRequestTimeout{30};
+  // Transitions: no reply at all this long while asking (a 30 s reissue came and went
+  // unanswered too) makes the request writers and the reply reader anew (reconnect_replay()),
+  // then twice as long before the next, up to kReconnectAtMost, until a reply comes.
+  static constexpr std::chrono::seconds kReconnectAfter{45};
+  static constexpr std::chrono::seconds kReconnectAtMost{360};
+  std::chrono::steady_clock::duration reconnect_after_ = kReconnectAfter;
+  std::chrono::steady_clock::time_point last_reply_at_{};  // or the last (re)connection
+  std::uint64_t reconnects_ = 0;
   // On-policy actors collect one chunk per version and then wait for the next: this long
   // without an update while asking means a chunk went missing (taken by a request of a learner
   // that has died, dropped as stale), and only a new version gets the fleet going again.

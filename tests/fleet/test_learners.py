@@ -25,7 +25,7 @@ update, the lowest-index learner publishing.
                         short of its rollouts, is waited for (its heartbeats come), not dropped;
                         nobody restarts; 475
   test_learners_secured a secured PPO fleet of 2 learners: one group, 475
-  test_learners_secured_dqn_refused  a secured DQN group: refused (not supported yet)
+  test_learners_secured_dqn  a secured DQN group of 2 learners reaches 475
 
 Each test has its own domain and partition (tests/fleet/conftest.py) and waits on conditions
 with deadlines. By hand:
@@ -274,16 +274,16 @@ def test_learners_secured(launch, ddsrl, tmp_path):
         f"learner 1 joined and the group made rounds: {l0['group']}"
 
 
-def test_learners_secured_dqn_refused(ddsrl, configs, tmp_path, domain):
-    # Not supported yet (README, Data-parallel learners: a secured DQN group stopped for good after
-    # a learner's restart): refused before anything starts, naming what is supported.
+@pytest.mark.timeout(360)
+def test_learners_secured_dqn(launch, ddsrl, tmp_path):
+    """A secured CartPole DQN fleet of 2 learners trains as one group and reaches 475 (refused
+    until 2026-12-22, after one such group stopped for good: README, Data-parallel learners;
+    31 runs since, none did, and a learner left without replies 45 s now makes its replay
+    endpoints anew, test fleet_replay_silent_reconnect)."""
     keys = tmp_path / "keys"
     init = subprocess.run([ddsrl, "security", "init", str(keys)], capture_output=True, text=True, timeout=120)
     assert init.returncode == 0, init.stderr
-    out = subprocess.run([ddsrl, "launch", os.path.join(configs, "cartpole_dqn.yaml"), "--set", "fleet.learners=2",
-                          "--security", str(keys), "--run-dir", str(tmp_path / "r"), "--domain", str(domain)],
-                         capture_output=True, text=True, timeout=60)
-    assert out.returncode != 0, "refused"
-    assert "fleet.learners 2 with --security and algorithm dqn is not supported yet" in out.stderr, out.stderr
-    assert "on-policy groups (ppo) are supported" in out.stderr, out.stderr
-    assert not os.path.exists(tmp_path / "r" / "learner.log"), "nothing started"
+    f = learn_with_learners(launch, "learners-secured-dqn", "cartpole_dqn.yaml", "--security", str(keys))
+    l0, l1 = check_group(f)
+    assert l0["group"]["round"] > 500 and "joined the group of" in logs(f, "learner-1.log"), \
+        f"learner 1 joined and the group made rounds: {l0['group']}"

@@ -229,3 +229,31 @@ def test_replay_killed_twice(launch, ddsrl, domain, wait_for, when):
         assert set(seen.values()) == {2}, f"every actor resent to life 1 and saw life 2: {seen}"
     assert code == 0 and f.summary.get("target_reached") is True, \
         f"the run reaches 475 after both replay restarts (exit {code}: {f.summary.get('reason')})"
+
+
+@pytest.mark.timeout(300)
+def test_replay_silent_reconnect(launch, wait_for):
+    """A replay that stops answering (SIGSTOPped, with a stall bound long enough that the
+    launcher leaves it alone) for longer than the learner's reconnect bound: the learner makes
+    its request writer and reply reader anew (what a lasting one-way loss needs, README), asks
+    again once they match, and the run goes on to 475 when the replay answers again."""
+    f = launch("replay-silent", "cartpole_dqn.yaml", "--actors", "2", "--set", "fleet.stall_seconds=600",
+               "--set", "stop.env_steps=300000")
+    f.wait_ready()
+    learner = lambda: f.status().get("learner-0", {}).get("counters", {})
+    wait_for(lambda: learner().get("updates", 0) >= 200, 120, "200 updates")
+    assert learner().get("replay_reconnects", -1) == 0, learner()
+    replay = f.pids((b"replay",))
+    assert len(replay) == 1, replay
+    os.kill(replay[0], signal.SIGSTOP)
+    try:
+        wait_for(lambda: "making the request writer(s) and the reply reader anew" in read(os.path.join(f.dir, "learner.log")),
+                 90, "the learner to reconnect after 45 s without a reply")
+    finally:
+        os.kill(replay[0], signal.SIGCONT)
+    updates = learner().get("updates", 0)
+    wait_for(lambda: learner().get("updates", 0) > updates + 200, 90, "updates again after the reconnect")
+    assert learner().get("replay_reconnects", 0) >= 1, learner()
+    code = f.finish(200)
+    assert code == 0 and f.summary.get("target_reached") is True, (code, f.summary.get("reason"))
+    assert f.summary["restarts"]["replay"] == 0, f"the launcher left the silent replay alone: {f.summary['restarts']}"
