@@ -10,7 +10,11 @@ evaluation started (it keeps stepping while the evaluation runs; `ddsrl train` s
 A benchmark, not a test: the machine is shared, so read medians.
 
 Usage: fleet_table.py [--ddsrl build/ddsrl] [--seeds 1,2,3] [--actors 4] [--only NAME ...]
-                      [--qos FILE] [--no-train] [--set key=value ...] [--json]
+                      [--qos FILE] [--no-train] [--set key=value ...] [--json] [--wide N]
+
+--wide N also plays every run's policy on N more episodes, the same for every policy (`ddsrl
+eval POLICY --episodes N --seed 7`, as learning_table.py --wide does): a last column with
+their means and median.
 """
 import argparse
 import json
@@ -23,6 +27,7 @@ from pathlib import Path
 from fleet_probe import last_json
 
 ROOT = Path(__file__).resolve().parents[2]
+WIDE_SEED = 7  # learning_table.py's: the same wide episodes for every policy
 ROWS = [  # preset, env, algorithm, budget, target
     ("cartpole_ppo", "CartPole-v1", "PPO", 100_000, 475),
     ("cartpole_dqn", "CartPole-v1", "DQN", 100_000, 475),
@@ -62,13 +67,14 @@ def main():
     p.add_argument("--no-train", action="store_true", help="fleet rows only")
     p.add_argument("--set", nargs="*", default=[], help="extra overrides for every run")
     p.add_argument("--json", action="store_true", help="also print every run's summary as JSON lines")
+    p.add_argument("--wide", type=int, default=0, help="also evaluate every policy on this many episodes")
     a = p.parse_args()
     seeds = [int(s) for s in a.seeds.split(",")]
     references = None
     print(f"| env | algorithm | budget | target | train per seed: eval / env steps / s | median | "
           f"fleet ({a.actors} actors{', ' + os.path.basename(a.qos) if a.qos else ''}) per seed: "
-          f"eval / env steps / launch s | median | chunks used |")
-    print("|---|---|---:|---|---|---:|---|---:|---:|")
+          f"eval / env steps / launch s | median | chunks used |" + (f" {a.wide} episodes: train; fleet |" if a.wide else ""))
+    print("|---|---|---:|---|---|---:|---|---:|---:|" + ("---|" if a.wide else ""))
     for preset, env, algo, budget, target in ROWS:
         if a.only and preset not in a.only:
             continue
@@ -87,6 +93,8 @@ def main():
                     r = last_json(out.stdout)
                     if preset == "reaction_diffusion_ppo" and r:
                         r["gap_share"] = gap_share(a.ddsrl, policy, references)
+                    if a.wide and r:
+                        r["wide_mean"] = evaluate(a.ddsrl, policy, "--episodes", str(a.wide), "--seed", str(WIDE_SEED))
                     train.append(r)
                 cmd = [a.ddsrl, "launch", config, "--actors", str(a.actors), "--run-dir", os.path.join(tmp, "run"),
                        "--json", "--set", f"seed={seed}", *sets]
@@ -105,6 +113,9 @@ def main():
                     pass
                 if preset == "reaction_diffusion_ppo" and r.get("policy"):
                     r["gap_share"] = gap_share(a.ddsrl, os.path.join(tmp, "run", "policy.bin"), references)
+                if a.wide and r.get("policy"):
+                    r["wide_mean"] = evaluate(a.ddsrl, os.path.join(tmp, "run", "policy.bin"), "--episodes", str(a.wide),
+                                              "--seed", str(WIDE_SEED))
                 fleet.append(r)
         if a.json:
             for r in train + fleet:
@@ -131,9 +142,13 @@ def main():
         chunks = sum(r.get("chunks", 0) for r in fleet)
         dropped = sum(r.get("stale_chunks_dropped", 0) for r in fleet)
         used = f"{100 * (chunks - dropped) / chunks:.0f}%" if chunks else ""
+        def wide(rows):
+            vals = [r["wide_mean"] for r in rows if r.get("wide_mean") is not None]
+            return f"{', '.join(f'{v:.1f}' for v in vals)} (median {statistics.median(vals):.1f})" if vals else "-"
+
         print(f"| {env} | {algo} | {budget // 1000}k | {target} | {', '.join(cell(r, 'wall_seconds') for r in train)} | "
-              f"{median(train)} | {', '.join(cell(r, 'launch_seconds') for r in fleet)} | {median(fleet)} | {used} |",
-              flush=True)
+              f"{median(train)} | {', '.join(cell(r, 'launch_seconds') for r in fleet)} | {median(fleet)} | {used} |" +
+              (f" {wide(train)}; {wide(fleet)} |" if a.wide else ""), flush=True)
 
 
 if __name__ == "__main__":
