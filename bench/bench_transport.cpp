@@ -238,6 +238,7 @@ class Bench {
     exe_ = fs::read_symlink("/proc/self/exe").string();
     // Registered as a launcher registers its run: if this process is SIGKILLed, the next
     // launch or `ddsrl clean` removes what its participants left in /dev/shm.
+    launcher::mark_scratch_folder(tmp_);
     registry_.record(run_, domain_, {}, tmp_);
   }
   ~Bench() {

@@ -22,7 +22,9 @@ inline constexpr const char* kExitStatuses =
     "  3    launch: stopped from outside, by a stop Control of another participant or a signal\n"
     "       to a replay or learner (who: in the reason and summary.json)\n"
     "  64   the command line was wrong (an unknown option, a failed check): the message says what\n"
-    "  130  interrupted (SIGINT or SIGTERM to the command)";
+    "  130  interrupted (SIGINT or SIGTERM to the command)\n"
+    "  143  launch: SIGTERM, after the processes wrote their snapshots (resumable: launch --resume)\n"
+    "The roles (replay, learner, actor) exit 0 when a signal or a stop Control stops them.";
 
 // A config argument: an existing file, or a preset's name ("cartpole_dqn") from the data
 // folder's configs/ (core/data_files.hpp); replaced by the file's path.

@@ -167,7 +167,11 @@ std::string ConfigNode::where(const std::string& key, const YAML::Node& at) cons
   // (a node parsed from a --set value has marks of that one-line text, not of the file).
   const std::string dotted = prefix_ + key;
   for (auto o = overrides_->rbegin(); o != overrides_->rend(); ++o) {
-    if (dotted == o->key || dotted.rfind(o->key + ".", 0) == 0) return *file_ + " (--set " + o->item + ")";
+    // The key itself, one inside it (a mapping set), or one on its way (`--set a.b.c=1` made
+    // the mappings a and a.b).
+    if (dotted == o->key || dotted.rfind(o->key + ".", 0) == 0 || o->key.rfind(dotted + ".", 0) == 0) {
+      return *file_ + " (--set " + o->item + ")";
+    }
   }
   const YAML::Mark mark = at.Mark();
   return *file_ + (mark.line >= 0 ? ":" + std::to_string(mark.line + 1) : std::string(" (--set)"));

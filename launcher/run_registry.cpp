@@ -49,7 +49,17 @@ bool is_scratch_folder(const std::string& path) {
     if (!std::isalnum(static_cast<unsigned char>(c))) return false;
   }
   struct stat st {};
-  return ::lstat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode) && st.st_uid == ::getuid();
+  if (::lstat(path.c_str(), &st) != 0 || !S_ISDIR(st.st_mode) || st.st_uid != ::getuid()) return false;
+  // And its owner is gone: the folder's own record (mark_scratch_folder), not the entry's word
+  // (an entry naming a live benchmark's folder must not get it removed).
+  std::ifstream owner(path + "/.owner");
+  long long pid = 0, start = -1;
+  if (!(owner >> pid >> start) || pid <= 0) return false;
+  return process_start_time(static_cast<pid_t>(pid)) != start;
+}
+
+void mark_scratch_folder(const std::string& path) {
+  std::ofstream(path + "/.owner") << getpid() << ' ' << process_start_time(getpid()) << '\n';
 }
 
 void RunRegistry::record(const std::string& run, int domain, const std::set<std::string>& files,

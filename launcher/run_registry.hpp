@@ -46,8 +46,11 @@ class RunRegistry {
 
 // Whether `path` may be removed as a dead run's scratch folder: exactly /tmp/ddsrl-bench-XXXXXX
 // (mkdtemp's six characters, nothing else: an entry is a file in a shared tmpfs, and what it
-// names is removed recursively), a folder and not a link, owned by this user.
+// names is removed recursively), a folder and not a link, owned by this user, and marked by a
+// process (mark_scratch_folder) that is gone.
 bool is_scratch_folder(const std::string& path);
+// Records this process as the owner of scratch folder `path` (its .owner file).
+void mark_scratch_folder(const std::string& path);
 
 // The start time of process `pid` in clock ticks since boot (/proc/PID/stat field 22), or -1
 // when there is no such process: with the pid, it names one process for ever.

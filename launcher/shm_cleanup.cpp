@@ -65,7 +65,12 @@ std::set<std::string> shm_files_locked_by(const std::set<pid_t>& pids) {
 int remove_abandoned_fastdds_files(const std::set<std::string>& seen_locked, int domain) {
   int removed = 0;
   for (const std::string& lock : seen_locked) {
-    if (!starts_with(lock, "fastrtps_") || !ends_with(lock, "_el") || !lock_is_free(kShm / lock)) continue;
+    // A plain name in /dev/shm only: the list comes from a registry entry, a file in a shared
+    // tmpfs, and "fastrtps_x/../../home/..." must not reach outside it.
+    if (lock.find('/') != std::string::npos || !starts_with(lock, "fastrtps_") || !ends_with(lock, "_el") ||
+        !lock_is_free(kShm / lock)) {
+      continue;
+    }
     const std::string segment = lock.substr(0, lock.size() - 3);
     removed += remove(segment) + remove(lock) + remove("sem." + segment + "_mutex");
   }

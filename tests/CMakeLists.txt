@@ -315,6 +315,7 @@ ddsrl_test(malformed_experience_test SOURCES fleet/malformed_experience_test.cpp
 # The launcher's view of the run against hostile Status streams.
 ddsrl_test(fleet_status_test SOURCES launcher/fleet_status_test.cpp LIBS ddsrl_launcher)
 ddsrl_test(stop_rule_test SOURCES launcher/stop_rule_test.cpp LIBS ddsrl_launcher)
+ddsrl_test(run_registry_test SOURCES launcher/run_registry_test.cpp LIBS ddsrl_launcher)
 target_compile_definitions(stop_rule_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_definitions(malformed_experience_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            DDSRL_BINARY="$<TARGET_FILE:ddsrl>")

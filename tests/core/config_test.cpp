@@ -83,6 +83,11 @@ TEST(Config, ErrorsInOverridesNameTheOverrideNotALineOfTheFile) {
   typo.child("policy").integers("hidden", {}, 1, 10);
   const std::string unknown = error_of([&] { typo.expect_all_used(); });
   EXPECT_EQ(unknown, "x.yaml (--set policy.hiden=[8]): policy.hiden: unknown key (valid here: hidden)");
+  // The mappings a deep override makes on its way are its too.
+  ConfigNode deep = ConfigNode::load_string("seed: 3\n", "x.yaml");
+  deep.apply_overrides({"a.b.c=1"});
+  deep.integer("seed", 1, 0, 9);
+  EXPECT_EQ(error_of([&] { deep.expect_all_used(); }).rfind("x.yaml (--set a.b.c=1): a: unknown key", 0), 0u);
   // Keys the overrides did not touch keep their file lines.
   ConfigNode file_only = ConfigNode::load_string(kText, "x.yaml");
   file_only.apply_overrides({"ppo.gamma=0.9"});

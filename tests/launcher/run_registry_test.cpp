@@ -1,0 +1,89 @@
+// The run registry's cleanup takes its orders from files in a shared tmpfs: it removes only
+// plain Fast DDS names in /dev/shm and benchmark folders whose own owner is gone.
+#include "launcher/run_registry.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace fs = std::filesystem;
+using ddsrl::launcher::is_scratch_folder;
+using ddsrl::launcher::mark_scratch_folder;
+using ddsrl::launcher::RunRegistry;
+
+namespace {
+
+// A registry folder of the test's own, an entry in it as a dead launcher would have left it.
+struct Registry {
+  Registry() : dir(fs::temp_directory_path() / ("ddsrl-registry-test-" + std::to_string(getpid()))) {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  ~Registry() { fs::remove_all(dir); }
+  void dead_entry(const std::string& run, const std::string& files, const std::string& scratch) const {
+    // pid 1's start time is not 12345 ticks: the launcher it names is gone.
+    std::ofstream(dir / (run + ".json")) << R"({"run":")" << run << R"(","domain":7,"launcher_pid":1,)"
+                                         << R"("launcher_start":12345,"files":)" << files << R"(,"scratch":")" << scratch
+                                         << R"("})";
+  }
+  fs::path dir;
+};
+
+std::string make_scratch() {
+  char tmpl[] = "/tmp/ddsrl-bench-XXXXXX";
+  EXPECT_NE(mkdtemp(tmpl), nullptr);
+  return tmpl;
+}
+
+}  // namespace
+
+TEST(RunRegistry, FileNamesThatLeaveDevShmAreIgnored) {
+  Registry r;
+  const fs::path victim = fs::temp_directory_path() / ("ddsrl-victim-" + std::to_string(getpid()));
+  fs::create_directories(victim);
+  std::ofstream(victim / "seg_el") << "x";
+  std::ofstream(victim / "seg") << "x";
+  const std::string up = "fastrtps_x/../../.." + victim.string() + "/seg_el";
+  r.dead_entry("probe-escape", "[\"" + up + "\"]", "");
+  const RunRegistry::Cleaned c = RunRegistry(r.dir.string()).clean_dead_runs();
+  EXPECT_EQ(c.runs, std::vector<std::string>{"probe-escape"}) << "the dead entry is dropped";
+  EXPECT_TRUE(fs::exists(victim / "seg_el")) << "a name with a '/' is not a Fast DDS file of /dev/shm";
+  EXPECT_TRUE(fs::exists(victim / "seg"));
+  fs::remove_all(victim);
+}
+
+TEST(RunRegistry, OnlyABenchFolderWhoseOwnerIsGoneIsRemoved) {
+  Registry r;
+  const std::string live = make_scratch();
+  mark_scratch_folder(live);  // this process: alive
+  EXPECT_FALSE(is_scratch_folder(live));
+  r.dead_entry("probe-live", "[]", live);
+  EXPECT_EQ(RunRegistry(r.dir.string()).clean_dead_runs().scratch_folders, 0);
+  EXPECT_TRUE(fs::exists(live)) << "an entry's word does not get a live benchmark's folder removed";
+  // Its owner gone (pid 1, another start time): removed.
+  std::ofstream(live + "/.owner") << "1 12345\n";
+  EXPECT_TRUE(is_scratch_folder(live));
+  r.dead_entry("probe-dead", "[]", live);
+  EXPECT_EQ(RunRegistry(r.dir.string()).clean_dead_runs().scratch_folders, 1);
+  EXPECT_FALSE(fs::exists(live));
+  // Unmarked, not of the pattern, or a link: never.
+  const std::string unmarked = make_scratch();
+  EXPECT_FALSE(is_scratch_folder(unmarked));
+  fs::remove_all(unmarked);
+  EXPECT_FALSE(is_scratch_folder("/tmp/ddsrl-bench-../etc"));
+  EXPECT_FALSE(is_scratch_folder("/tmp/probe"));
+  const std::string target = make_scratch();
+  std::ofstream(target + "/.owner") << "1 12345\n";
+  const std::string link = "/tmp/ddsrl-bench-L" + std::to_string(getpid() % 100000);
+  if (link.size() == std::string("/tmp/ddsrl-bench-XXXXXX").size()) {
+    fs::remove(link);
+    fs::create_directory_symlink(target, link);
+    EXPECT_FALSE(is_scratch_folder(link)) << "a link is not followed";
+    fs::remove(link);
+  }
+  fs::remove_all(target);
+}
