@@ -1,5 +1,7 @@
 #include "experiment/run_config.hpp"
 
+#include <algorithm>
+
 #include "core/chunk_validator.hpp"
 #include "core/config.hpp"
 #include "core/replay_shards.hpp"
@@ -46,15 +48,12 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   }
   // A section in the file may wait for another algorithm; one set on the command line is meant
   // for this run, and silently unused it would be a mistake nobody sees.
+  const std::vector<std::string> names = learner::algorithm_names();
   for (const std::string& key : root.overridden()) {
     const std::string section = key.substr(0, key.find('.'));
-    for (const learner::AlgorithmEntry& e : learner::algorithms()) {
-      if (e.name == section && section != c.algorithm_name) {
-        throw core::ConfigError(c.path + " (--set " + key + "): this run's algorithm is " + c.algorithm_name +
-                                ", so the " + section + " section is not used (set algorithm=" + section +
-                                " to run " + section + ")");
-      }
-    }
+    if (section == c.algorithm_name || std::find(names.begin(), names.end(), section) == names.end()) continue;
+    throw core::ConfigError(c.path + " (--set " + key + "): this run's algorithm is " + c.algorithm_name + ", so the " +
+                            section + " section is not used (set algorithm=" + section + " to run " + section + ")");
   }
 
   core::ConfigNode& f = root.child("fleet");

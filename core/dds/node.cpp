@@ -145,13 +145,17 @@ int NodeLoop::run(NodeWork& work) {
     checkpoint_ok_ = why.empty();
     checkpointed_ = true;
   };
+  // Checkpoints stop_pending() took while a step waited (or that came with a stop).
+  const auto deferred = [&] {
+    for (const auto& [id, path] : std::exchange(deferred_checkpoints_, {})) checkpoint(id, path);
+  };
   const auto fill_all = [&](msg::Status& s) { fill(work, s); };
   std::uint64_t seen = 0;
   link_.heartbeat(work.state(), fill_all, true);
   while (!core::stop_requested()) {
     const bool was = checkpointed_;
     const std::uint64_t last = checkpoint_id_;
-    for (const auto& [id, path] : std::exchange(deferred_checkpoints_, {})) checkpoint(id, path);
+    deferred();
     if (link_.take_commands(checkpoint)) break;
     if (checkpointed_ != was || checkpoint_id_ != last) link_.heartbeat(work.state(), fill_all, true);  // news at once
     const bool busy = work.step();
@@ -162,9 +166,7 @@ int NodeLoop::run(NodeWork& work) {
     signal_.wait_until(seen, std::min(from + std::chrono::milliseconds(50), work.wake_by()));
     waited_ += std::chrono::duration<double>(Clock::now() - from).count();
   }
-  // Checkpoints that came with the stop, or while a step waited (stop_pending()): the control
-  // tool waits for their outcome.
-  for (const auto& [id, path] : std::exchange(deferred_checkpoints_, {})) checkpoint(id, path);
+  deferred();  // the control tool waits for their outcome
   if (link_.stop_from()) {
     cause_.kind = StopCause::kControl;
     cause_.by = *link_.stop_from();

@@ -230,12 +230,7 @@ void LearnerNode::reconnect_replay(const std::string& why) {
   core::log::warn() << why << ": making the request writer(s) and the reply reader anew (new matches and, with "
                     << "DDS Security, new keys); asking again once they match";
   ++reconnects_;
-  for (const auto& [id, asked] : outstanding_) asked_again_.emplace(id, asked.shard);
-  while (asked_again_.size() > kMaxAskedAgain) asked_again_.erase(asked_again_.begin());
-  reissued_ += outstanding_.size();
-  outstanding_.clear();
-  for (auto& [id, b] : batches_) b.live = false;
-  while (batches_.size() > kMaxBatchesKept) retire_batch(batches_.begin()->first);
+  abandon_outstanding();
   replies_.reset();
   requests_.clear();
   priorities_.clear();
@@ -254,10 +249,7 @@ int LearnerNode::run() {
   return loop_->run(*this);
 }
 
-void LearnerNode::reissue(const char* why) {
-  if (!outstanding_.empty()) {
-    core::log::info() << "asking again for the " << outstanding_.size() << " outstanding requests: " << why;
-  }
+void LearnerNode::abandon_outstanding() {
   reissued_ += outstanding_.size();
   // Their replies may still come (a slow replay, a long poll of the queue): data all the same.
   for (const auto& [id, asked] : outstanding_) asked_again_.emplace(id, asked.shard);
@@ -267,6 +259,20 @@ void LearnerNode::reissue(const char* why) {
   // of the pipeline's: those are asked for anew.
   for (auto& [id, b] : batches_) b.live = false;
   while (batches_.size() > kMaxBatchesKept) retire_batch(batches_.begin()->first);
+}
+
+std::string LearnerNode::endpoint_matches() const {
+  std::string matched;
+  for (const auto& w : requests_) matched += (matched.empty() ? "" : ", ") + std::to_string(w->matched());
+  return "the request writer(s) match " + matched + " reader(s), the reply reader " +
+         std::to_string(replies_->matched()) + " writer(s)";
+}
+
+void LearnerNode::reissue(const char* why) {
+  if (!outstanding_.empty()) {
+    core::log::info() << "asking again for the " << outstanding_.size() << " outstanding requests: " << why;
+  }
+  abandon_outstanding();
   fill_pipeline();
   // On-policy actors collect one chunk per version and then wait for the next: if the chunks
   // the lost replies carried are gone, only a new version makes them collect again. (Not in
@@ -378,22 +384,16 @@ void LearnerNode::watch_replay() {
     return;
   }
   if (kind_ == core::ExperienceKind::kTransitions && !outstanding_.empty() && now - last_reply_at_ > reconnect_after_) {
-    std::string matched;
-    for (const auto& w : requests_) matched += (matched.empty() ? "" : ", ") + std::to_string(w->matched());
     reconnect_replay("no reply of the replay for " +
                      std::to_string(std::chrono::duration_cast<std::chrono::seconds>(now - last_reply_at_).count()) +
-                     " s while asking (the request writer(s) match " + matched + " reader(s), the reply reader " +
-                     std::to_string(replies_->matched()) + " writer(s))");
+                     " s while asking (" + endpoint_matches() + ")");
     return;
   }
   for (const auto& [id, asked] : outstanding_) {
     if (now - asked.sent > kRequestTimeout) {
       // With the endpoints' matches: a request writer matched to no reader (or a reply reader
       // to no writer) is where a lasting loss would be, and the log is what is left of it.
-      std::string matched;
-      for (const auto& w : requests_) matched += (matched.empty() ? "" : ", ") + std::to_string(w->matched());
-      core::log::warn() << "a request went unanswered for 30 s: the request writer(s) match " << matched
-                        << " reader(s), the reply reader " << replies_->matched() << " writer(s)";
+      core::log::warn() << "a request went unanswered for 30 s: " << endpoint_matches();
       reissue("a request went unanswered for 30 s");
       return;
     }

@@ -158,6 +158,11 @@ class LearnerNode final : public core::dds::NodeWork {
   // a failed snapshot never stops the learner).
   std::string write_snapshot(const char* why);
   void snapshot_when_due();
+  // Outstanding requests given up (their late replies still taken), their batches no longer
+  // the pipeline's: for reissue() and reconnect_replay().
+  void abandon_outstanding();
+  // "the request writer(s) match N reader(s), the reply reader M writer(s)", for the log.
+  std::string endpoint_matches() const;
   // The endpoints to the replay (shards): request and priorities writers, the reply reader.
   void make_replay_endpoints();
   // Makes them anew and asks again once they match, as at the start: a one-way loss that
