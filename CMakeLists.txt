@@ -98,7 +98,7 @@ ddsrl_check_layers(
   "ddsrl_launcher:ddsrl_experiment"
   "ddsrl_bench:ddsrl_launcher"
   "ddsrl_monitor:ddsrl_transport"
-  "ddsrl_report:"
+  "ddsrl_report:ddsrl_io"
   "ddsrl:ddsrl_bench,ddsrl_monitor,ddsrl_report")
 
 # The data folder (core/data_files.hpp) of the build tree: build/share/ddsrl/{qos,configs}

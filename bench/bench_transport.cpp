@@ -631,10 +631,11 @@ int run_bench_transport(TransportArgs a) {
     results.push_back(bench.experience(mode));
     if (core::stop_requested()) break;
   }
-  // SIGINT or SIGTERM: what was measured so far is not a result.
+  // SIGINT or SIGTERM: what was measured so far is not a result. 130 for both, as the help's
+  // table says of every command but launch (whose 143 means "resumable").
   if (core::stop_requested()) {
     std::cerr << "ddsrl bench transport: interrupted (signal " << core::stop_signal() << "); no result\n";
-    return 128 + core::stop_signal();
+    return 130;
   }
   const json params = bench.parameters();
   json out = {{"qos", a.qos}, {"security", a.security}, {"config", a.config}, {"env", c.env_id},

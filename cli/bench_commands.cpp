@@ -5,6 +5,7 @@
 #include "bench/bench_transport.hpp"
 #include "bench/bench_wire.hpp"
 #include "cli/commands.hpp"
+#include "core/dds/participant.hpp"
 
 namespace ddsrl::cli {
 
@@ -56,7 +57,7 @@ void add_bench_commands(CLI::App& app, int& exit_code) {
   t->add_option("--param-hz", a->param_hz, "parameter publications per second")
       ->capture_default_str()
       ->check(finite_number() & CLI::Range(1.0, 10000.0));
-  t->add_option("--domain", a->domain, "DDS domain id (default: from the process id)")->check(CLI::Range(0, 232));
+  t->add_option("--domain", a->domain, "DDS domain id (default: from the process id)")->check(CLI::Range(0, core::dds::kMaxDomain));
   t->add_flag("--json", a->json, "print one JSON object");
   // The benchmark's own children.
   t->add_option("--child", a->child)->group("");

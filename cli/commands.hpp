@@ -22,7 +22,8 @@ inline constexpr const char* kExitStatuses =
     "  3    launch: stopped from outside, by a stop Control of another participant or a signal\n"
     "       to a replay or learner (who: in the reason and summary.json)\n"
     "  64   the command line was wrong (an unknown option, a failed check): the message says what\n"
-    "  130  interrupted (SIGINT or SIGTERM to the command)\n"
+    "  130  interrupted (SIGINT or SIGTERM to the command; a short command dies by SIGINT,\n"
+    "       which a shell shows as 130)\n"
     "  143  launch: SIGTERM, after the processes wrote their snapshots (resumable: launch --resume)\n"
     "The roles (replay, learner, actor) exit 0 when a signal or a stop Control stops them.";
 
@@ -31,5 +32,9 @@ inline constexpr const char* kExitStatuses =
 CLI::Validator config_file();
 // A finite number: CLI::Range lets NaN through (every comparison with it is false).
 CLI::Validator finite_number();
+// A run name that core::dds::run_name_problem() accepts (a DDS partition without wildcards).
+CLI::Validator run_name();
+// A path confined to RUN/checkpoints (core::confined_path), as `control checkpoint --path` takes.
+CLI::Validator checkpoint_path();
 
 }  // namespace ddsrl::cli

@@ -30,7 +30,8 @@ void add_role_options(CLI::App* cmd, RoleArgs& r) {
   cmd->add_option("--security", r.fleet.security, "DDS Security keystore (ddsrl security init); this role's identity in it")
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--run", r.fleet.run, "run name: the DDS partition every process of the run uses")
-      ->default_val("ddsrl");
+      ->default_val("ddsrl")
+      ->check(run_name());
   cmd->add_option("--domain", r.fleet.domain, "DDS domain id")->default_val(0)->check(CLI::Range(0, core::dds::kMaxDomain));
   cmd->add_option("--snapshots", r.fleet.snapshot_dir, "folder of this role's snapshots: restored from at start, written to");
   cmd->add_option("--min-version", r.fleet.min_version, "learner: the lowest parameter version to publish");
@@ -67,22 +68,30 @@ void add_fleet_commands(CLI::App& app, int& exit_code) {
   auto launch = std::make_shared<launcher::LaunchOptions>();
   CLI::App* cmd =
       app.add_subcommand("launch", "run a whole fleet (replay, learner, N actors) until the config's stop rule");
-  cmd->add_option("config", launch->config, "experiment config or preset name (default: the cartpole_ppo preset)")
+  CLI::Option* config = cmd->add_option("config", launch->config, "experiment config or preset name (default: the cartpole_ppo preset)")
       ->transform(config_file());
-  cmd->add_option("--actors", launch->actors, "actor processes (default: fleet.actors, 4)")->check(CLI::Range(1, 256));
-  cmd->add_option("--qos", launch->qos, "Fast DDS profile file (default: qos/default.xml of the data folder)")
+  CLI::Option* actors =
+      cmd->add_option("--actors", launch->actors, "actor processes (default: fleet.actors, 4)")->check(CLI::Range(1, 256));
+  CLI::Option* qos = cmd->add_option("--qos", launch->qos, "Fast DDS profile file (default: qos/default.xml of the data folder)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--security", launch->security, "DDS Security keystore (ddsrl security init), passed to every process")
       ->check(CLI::ExistingDirectory);
-  cmd->add_option("--set", launch->overrides, "override a config key: dotted.key=value")->take_all();
-  cmd->add_option("--run-dir", launch->run_dir, "run folder (default: runs/RUN)");
-  cmd->add_option("--run", launch->run, "run name and DDS partition (default: CONFIG-TIME-PID)");
-  cmd->add_option("--domain", launch->domain, "DDS domain id (default: from the process id)")
+  CLI::Option* set = cmd->add_option("--set", launch->overrides, "override a config key: dotted.key=value")->take_all();
+  CLI::Option* run_dir = cmd->add_option("--run-dir", launch->run_dir, "run folder (default: runs/RUN)");
+  CLI::Option* run = cmd->add_option("--run", launch->run, "run name and DDS partition (default: CONFIG-TIME-PID)")
+      ->check(run_name());
+  CLI::Option* domain = cmd->add_option("--domain", launch->domain, "DDS domain id (default: from the process id)")
       ->check(CLI::Range(0, core::dds::kMaxDomain));
-  cmd->add_option("--resume", launch->resume, "continue the run of this run folder (its launcher and processes died)");
-  cmd->add_flag("--remote-actors", launch->remote_actors,
-                "start no actor here: the config's fleet.actors actors join from other hosts (ddsrl actor CONFIG --index I)");
-  cmd->add_flag("--overwrite", launch->overwrite, "start a new run in a run folder that holds one, removing its files");
+  CLI::Option* resume =
+      cmd->add_option("--resume", launch->resume, "continue the run of this run folder (its launcher and processes died)");
+  CLI::Option* remote = cmd->add_flag(
+      "--remote-actors", launch->remote_actors,
+      "start no actor here: the config's fleet.actors actors join from other hosts (ddsrl actor CONFIG --index I)");
+  CLI::Option* overwrite =
+      cmd->add_flag("--overwrite", launch->overwrite, "start a new run in a run folder that holds one, removing its files");
+  // A resumed run is the run as it was (its folder's config, name, domain and QoS): what would
+  // change it is a wrong command line (the launcher refuses it too, for callers of launch()).
+  for (CLI::Option* changes : {config, actors, qos, set, run_dir, run, domain, remote, overwrite}) resume->excludes(changes);
   cmd->add_flag("--json", launch->json, "print the summary as one JSON object last");
   cmd->callback([launch, &exit_code] {
     launch->log_level = core::log::level_name(core::log::level());
@@ -100,6 +109,10 @@ void add_fleet_commands(CLI::App& app, int& exit_code) {
     std::printf("removed %d Fast DDS files and %d benchmark folders of %zu dead runs%s", c.files, c.scratch_folders,
                 c.runs.size(), c.runs.empty() ? "\n" : ":");
     for (std::size_t i = 0; i < c.runs.size(); ++i) std::printf(" %s%s", c.runs[i].c_str(), i + 1 < c.runs.size() ? "," : "\n");
+    for (const std::string& entry : c.unreadable) {
+      std::fprintf(stderr, "ddsrl clean: dropped the unreadable registry entry %s (no file it may name was removed)\n",
+                   entry.c_str());
+    }
     exit_code = 0;
   });
 
@@ -126,8 +139,9 @@ void add_fleet_commands(CLI::App& app, int& exit_code) {
   auto control = std::make_shared<launcher::ControlRequest>();
   CLI::App* c = app.add_subcommand("control", "send stop or checkpoint to every process of a run");
   c->add_option("command", control->command, "stop | checkpoint")->required()->check(CLI::IsMember({"stop", "checkpoint"}));
-  c->add_option("--path", control->path, "checkpoint: a relative path under RUN/checkpoints; the learner writes its policy there, the replay PATH.TABLE.table (a replay shard PATH.shard-R.TABLE.table)");
-  c->add_option("--run", control->run, "run name (the DDS partition)")->required();
+  c->add_option("--path", control->path, "checkpoint: a relative path under RUN/checkpoints; the learner writes its policy there, the replay PATH.TABLE.table (a replay shard PATH.shard-R.TABLE.table)")
+      ->check(checkpoint_path());
+  c->add_option("--run", control->run, "run name (the DDS partition)")->required()->check(run_name());
   c->add_option("--domain", control->domain, "DDS domain id")->default_val(0)->check(CLI::Range(0, core::dds::kMaxDomain));
   c->add_option("--qos", control->qos, "Fast DDS profile file (default: qos/default.xml of the data folder)");
   c->add_option("--security", control->security, "DDS Security keystore (ddsrl security init): its launcher identity")

@@ -4,6 +4,8 @@
 
 #include "cli/commands.hpp"
 #include "core/data_files.hpp"
+#include "core/dds/participant.hpp"
+#include "core/paths.hpp"
 
 namespace ddsrl::cli {
 
@@ -26,6 +28,20 @@ CLI::Validator finite_number() {
         return end != value.c_str() && *end == '\0' && std::isfinite(x) ? "" : "not a finite number: " + value;
       },
       "FINITE");
+}
+
+CLI::Validator run_name() {
+  return CLI::Validator([](std::string& value) { return core::dds::run_name_problem(value); }, "RUN");
+}
+
+CLI::Validator checkpoint_path() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        std::string why;
+        if (!core::confined_path("checkpoints", value, why).empty()) return "";
+        return why + " (it is relative to RUN/checkpoints)";
+      },
+      "PATH");
 }
 
 }  // namespace ddsrl::cli

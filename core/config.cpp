@@ -66,6 +66,13 @@ void check_tree(const YAML::Node& root, const std::string& name) {
   }
 }
 
+// An override as error messages quote it: a hostile value can be a megabyte, so only its start.
+std::string shown(const std::string& item) {
+  constexpr std::size_t kShown = 80;
+  if (item.size() <= kShown + 8) return item;
+  return item.substr(0, kShown) + "... (" + std::to_string(item.size()) + " characters)";
+}
+
 }  // namespace
 
 ConfigNode::ConfigNode(std::shared_ptr<const std::string> file, YAML::Node node, std::string prefix,
@@ -132,27 +139,50 @@ ConfigNode ConfigNode::load_file(const std::string& path) {
 void ConfigNode::apply_overrides(const std::vector<std::string>& items) {
   for (const std::string& item : items) {
     const auto eq = item.find('=');
-    if (eq == std::string::npos || eq == 0) throw ConfigError("--set " + item + ": expected key=value");
+    if (eq == std::string::npos || eq == 0) throw ConfigError("--set " + shown(item) + ": expected key=value");
+    const std::string key = item.substr(0, eq);
+    const std::string name = "--set " + shown(key);
+    // Every part of the dotted key is a name: "seed." or "a..b" is a typo, not "seed" or "a.b".
     std::vector<std::string> path;
-    std::stringstream keys(item.substr(0, eq));
-    for (std::string part; std::getline(keys, part, '.');) path.push_back(part);
-    YAML::Node value;
-    const std::string text = item.substr(eq + 1);
-    if (text.size() > kMaxConfigBytes) throw ConfigError("--set " + item.substr(0, eq) + ": a value larger than 1 MiB");
-    check_flow_nesting(text, "--set " + item.substr(0, eq));
-    try {
-      value = YAML::Load(text);
-    } catch (const YAML::Exception& e) {
-      throw ConfigError("--set " + item + ": " + e.msg);
+    for (std::size_t from = 0;;) {
+      const std::size_t dot = key.find('.', from);
+      path.push_back(key.substr(from, dot == std::string::npos ? std::string::npos : dot - from));
+      if (path.back().empty()) throw ConfigError(name + ": an empty name in the dotted key");
+      if (dot == std::string::npos) break;
+      from = dot + 1;
     }
-    check_tree(value, "--set " + item.substr(0, eq));
+    const std::string text = item.substr(eq + 1);
+    if (text.size() > kMaxConfigBytes) throw ConfigError(name + ": a value larger than 1 MiB");
+    check_flow_nesting(text, name);
+    // A one-line value is read as the same line of a file would be ("key: TEXT"), so that text
+    // after a flow value ("[8] garbage") is the error it is there, not silently dropped.
+    const bool one_line = text.find_first_of("\r\n") == std::string::npos;
+    YAML::Node value;
+    try {
+      if (one_line) {
+        const YAML::Node line = YAML::Load("v: " + text);
+        if (!line.IsMap() || line.size() != 1 || !line["v"]) throw ConfigError(name + ": not one value: " + shown(text));
+        value = line["v"];
+      } else {
+        value = YAML::Load(text);
+      }
+    } catch (const YAML::Exception& e) {
+      bool alone = false;  // the value parses by itself: what follows it is the fault
+      try {
+        alone = one_line && (YAML::Load(text), true);
+      } catch (const YAML::Exception&) {
+      }
+      if (alone) throw ConfigError(name + ": text after the value in '" + shown(text) + "' (quote it if it is one string)");
+      throw ConfigError("--set " + shown(item) + ": " + e.msg);
+    }
+    check_tree(value, name);
     YAML::Node at = node_;
     for (std::size_t i = 0; i + 1 < path.size(); ++i) {
       if (!at[path[i]] || !at[path[i]].IsMap()) at[path[i]] = YAML::Node(YAML::NodeType::Map);
       at.reset(at[path[i]]);
     }
     at[path.back()] = value;
-    overrides_->push_back({item.substr(0, eq), item});
+    overrides_->push_back({key, shown(item)});
   }
 }
 

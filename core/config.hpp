@@ -65,7 +65,7 @@ class ConfigNode {
  private:
   struct Override {
     std::string key;   // dotted
-    std::string item;  // as given, key=value
+    std::string item;  // as given, key=value (its start only when long: it is quoted in errors)
   };
   ConfigNode(std::shared_ptr<const std::string> file, YAML::Node node, std::string prefix,
              std::shared_ptr<std::vector<Override>> overrides);

@@ -27,7 +27,9 @@ std::string cell(double v) {
 
 void open_csv(std::ofstream& f, const fs::path& path, const char* header) {
   f.open(path);
-  f << header << '\n';
+  // Flushed now: a run killed before its first row (SIGTERM ends a train with _exit) leaves
+  // a file report can read, not an empty one.
+  f << header << '\n' << std::flush;
   if (!f) throw std::runtime_error(path.string() + ": cannot be written");
 }
 
@@ -63,7 +65,7 @@ std::unique_ptr<RunFolder> RunFolder::reopen(const fs::path& dir) {
   const auto append = [&](std::ofstream& out, const char* name, const char* header) {
     const bool fresh = !fs::exists(f->dir_ / name);
     out.open(f->dir_ / name, std::ios::app);
-    if (fresh) out << header << '\n';
+    if (fresh) out << header << '\n' << std::flush;
     if (!out) throw std::runtime_error(f->path(name) + ": cannot be written");
   };
   append(f->metrics_, "metrics.csv", kMetricsColumns);

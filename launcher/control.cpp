@@ -94,11 +94,13 @@ int send_control(const ControlRequest& a) {
   c.path(a.path);
   // Delivery has time of its own: waiting for the listeners may have used up --wait.
   const auto delivery = std::max(deadline, Clock::now() + std::chrono::seconds(5));
+  // Counted now: a stopped process leaves, and would be gone from matched() once it acknowledged.
+  const int listeners = writer->matched();
   if (!writer->write(c, delivery) || !writer->wait_for_acknowledgments(delivery)) {
     core::log::error() << "the command was not acknowledged by every process";
     return 1;
   }
-  std::cout << a.command << " delivered to " << writer->matched() << " processes of run " << a.run << '\n';
+  std::cout << a.command << " delivered to " << listeners << " processes of run " << a.run << '\n';
   if (!checkpoint) return 0;
   // Delivered is not written: wait until `expect` processes report this command's outcome.
   const auto reports = std::max(deadline, Clock::now() + std::chrono::seconds(10));  // writing takes a while

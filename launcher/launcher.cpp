@@ -109,14 +109,27 @@ class Launcher {
     } else {
       start_new();
     }
+    check_before_start();
+    // A new run's folder is written only now: a run refused above leaves nothing to --overwrite.
+    if (!folder_) create_folder();
     log::add_file(folder_->path("launcher.log"));
+    problem_ = experiment::problem(c_);
+    model_ = experiment::make_model(c_, problem_, 0);
+    evaluator_ = std::make_unique<evaluation::Evaluator>(c_.env_id, c_.env_options, c_.eval_episodes, c_.seed + 1000);
+    progress_ = std::make_unique<experiment::ProgressLine>(static_cast<double>(c_.stop_env_steps), c_.stop_seconds);
+    say("run " + fleet_.run + " on domain " + std::to_string(fleet_.domain) + ", folder " + folder_->dir().string() +
+        ", config " + o_.config + ", QoS " + fleet_.qos);
+  }
+
+  // Fail here, before any process starts or a new run's folder is written, on what the roles
+  // would refuse.
+  void check_before_start() {
     if (const std::string why =
             core::dds::domain_problem(fleet_.domain, c_.fleet.actors + c_.fleet.replay_shards - 1 + c_.fleet.learners - 1 +
                                                      kOtherParticipants);
         !why.empty()) {
       throw core::ConfigError(why);
     }
-    // Fail here, before any process starts, on what the roles would refuse.
     experiment::actor_options(c_, fleet_);
     experiment::replay_options(c_, fleet_);
     experiment::learner_options(c_, fleet_);
@@ -132,15 +145,10 @@ class Launcher {
         }
       }
     }
-    problem_ = experiment::problem(c_);
-    model_ = experiment::make_model(c_, problem_, 0);
-    evaluator_ = std::make_unique<evaluation::Evaluator>(c_.env_id, c_.env_options, c_.eval_episodes, c_.seed + 1000);
-    progress_ = std::make_unique<experiment::ProgressLine>(static_cast<double>(c_.stop_env_steps), c_.stop_seconds);
-    say("run " + fleet_.run + " on domain " + std::to_string(fleet_.domain) + ", folder " + folder_->dir().string() +
-        ", config " + o_.config + ", QoS " + fleet_.qos);
   }
 
-  // A new run: its name and folder (refused when the folder holds a run, unless --overwrite).
+  // A new run: its name and folder (refused when the folder holds a run, unless --overwrite);
+  // the folder is made by create_folder().
   void start_new() {
     if (o_.config.empty()) o_.config = core::data_file("configs/cartpole_ppo.yaml");
     if (o_.actors > 0) o_.overrides.push_back("fleet.actors=" + std::to_string(o_.actors));
@@ -150,15 +158,16 @@ class Launcher {
     fleet_.domain = o_.domain >= 0 ? o_.domain : 1 + static_cast<int>(getpid() % 199);
     fleet_.qos = o_.qos.empty() ? experiment::default_qos_file() : fs::absolute(o_.qos).string();
     fleet_.security = o_.security.empty() ? "" : fs::absolute(o_.security).lexically_normal().string();
-    const fs::path dir = o_.run_dir.empty() ? fs::path("runs") / fleet_.run : fs::path(o_.run_dir);
-    if (RunFolder::holds_a_run(dir)) {
-      if (!o_.overwrite) {
-        throw core::ConfigError(dir.string() + " holds a run already: `ddsrl launch --resume " + dir.string() +
-                                "` continues it, --overwrite replaces it, or choose another --run-dir");
-      }
-      RunFolder::clear(dir);
+    new_dir_ = o_.run_dir.empty() ? fs::path("runs") / fleet_.run : fs::path(o_.run_dir);
+    if (RunFolder::holds_a_run(new_dir_) && !o_.overwrite) {
+      throw core::ConfigError(new_dir_.string() + " holds a run already: `ddsrl launch --resume " + new_dir_.string() +
+                              "` continues it, --overwrite replaces it, or choose another --run-dir");
     }
-    folder_ = std::make_unique<RunFolder>(dir, o_.config, c_.resolved_yaml);
+  }
+
+  void create_folder() {
+    if (RunFolder::holds_a_run(new_dir_)) RunFolder::clear(new_dir_);
+    folder_ = std::make_unique<RunFolder>(new_dir_, o_.config, c_.resolved_yaml);
     std::ofstream(folder_->path("run.json"))
         << json{{"run", fleet_.run}, {"domain", fleet_.domain}, {"qos", fleet_.qos}, {"security", fleet_.security},
                 {"source_config", fs::absolute(o_.config).string()}, {"log_level", o_.log_level}}
@@ -845,6 +854,7 @@ class Launcher {
   experiment::FleetArgs fleet_;
   learner::Problem problem_;
   std::unique_ptr<core::Model> model_;  // the run's model: Parameters are unpacked into copies of it
+  fs::path new_dir_;  // a new run's folder, made once the checks passed
   std::unique_ptr<RunFolder> folder_;
   std::unique_ptr<Supervisor> supervisor_;
   std::unique_ptr<StopRule> stop_rule_;

@@ -105,8 +105,11 @@ RunRegistry::Cleaned RunRegistry::clean_dead_runs() const {
         if (!failed) ++cleaned.scratch_folders;
       }
       cleaned.runs.push_back(entry.at("run").get<std::string>());
-    } catch (const std::exception&) {
+    } catch (const std::exception& error) {
       // Unreadable: written by something else, or torn. Leave files alone; drop the entry.
+      std::string why = error.what();
+      if (why.size() > 120) why = why.substr(0, 120) + "...";
+      cleaned.unreadable.push_back(e.path().filename().string() + ": " + why);
     }
     fs::remove(e.path(), ec);
   }

@@ -36,6 +36,8 @@ class RunRegistry {
     std::vector<std::string> runs;  // dead runs whose entries were removed
     int files = 0;                  // Fast DDS files removed
     int scratch_folders = 0;        // dead benchmarks' folders removed
+    // Entries that could not be read ("NAME.json: why"), dropped with their files left alone.
+    std::vector<std::string> unreadable;
   };
   // Removes the abandoned files of every run whose launcher is gone, and their entries.
   Cleaned clean_dead_runs() const;

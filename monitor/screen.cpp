@@ -174,7 +174,7 @@ std::vector<std::string> render(const std::vector<RunRow>& runs, const ScreenSta
                                   (st.descending ? " (descending)" : " (ascending)"),
                               w) +
                   kNormal);
-  lines.push_back(fit("keys: up/down (j/k) select a run   s: next sort column   r: reverse   q: quit", w));
+  if (st.keys) lines.push_back(fit("keys: up/down (j/k) select a run   s: next sort column   r: reverse   q: quit", w));
   std::vector<std::string> head;
   for (const Column& c : kColumns) head.push_back(c.name);
   lines.push_back(kBold + fit(row_text(head, st.sort, true), w) + kNormal);
@@ -232,6 +232,7 @@ std::vector<std::string> render(const std::vector<RunRow>& runs, const ScreenSta
 std::string plain_text(std::vector<RunRow> runs, ScreenState st) {
   sort_runs(runs, st);
   st.height = 1 << 20;
+  st.keys = false;  // nothing reads keys there
   std::string out;
   for (std::string line : render(runs, st)) {
     std::string clean;

@@ -25,6 +25,7 @@ struct ScreenState {
   bool chosen = false;
   int width = 120, height = 40;
   std::string title;     // "domain 7"
+  bool keys = true;      // the line of keys: a screen's, not --once's plain text
 };
 
 // Orders `runs` as the state says. `selected` becomes the first run unless a person chose one

@@ -3,4 +3,4 @@
 find_package(ZLIB REQUIRED)
 add_library(ddsrl_report STATIC csv.cpp run_data.cpp figure.cpp svg.cpp raster.cpp font5x7.cpp report.cpp page.cpp)
 target_include_directories(ddsrl_report PUBLIC ${DDSRL_INCLUDE_ROOT})
-target_link_libraries(ddsrl_report PUBLIC nlohmann_json::nlohmann_json yaml-cpp ZLIB::ZLIB)
+target_link_libraries(ddsrl_report PUBLIC ddsrl_io nlohmann_json::nlohmann_json yaml-cpp ZLIB::ZLIB)

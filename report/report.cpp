@@ -5,8 +5,10 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <span>
 #include <stdexcept>
 
+#include "core/io/atomic_file.hpp"
 #include "report/raster.hpp"
 
 namespace ddsrl::report {
@@ -157,20 +159,18 @@ nlohmann::json write_report(const ReportOptions& o) {
   std::vector<RunData> runs;
   for (const std::string& dir : o.runs) runs.push_back(load_run(dir));
   const std::vector<Figure> figures = build_figures(runs);
-  const std::string page = html_page(o, runs, figures);
-  {
-    std::ofstream out(o.out, std::ios::binary);
-    out << page;
-    if (!out) throw std::runtime_error(o.out + ": cannot be written");
-  }
+  // Each file whole or not at all: a report interrupted while it renders leaves the old
+  // file (or none), never a truncated page or an empty PNG.
+  const auto write = [](const std::string& path, const std::string& bytes) {
+    core::io::write_file_atomic(path, std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+  };
+  write(o.out, html_page(o, runs, figures));
   nlohmann::json pngs = nlohmann::json::array();
   if (!o.png_dir.empty()) {
     fs::create_directories(o.png_dir);
     for (const Figure& f : figures) {
       const std::string path = (fs::path(o.png_dir) / (f.id + ".png")).string();
-      std::ofstream out(path, std::ios::binary);
-      out << encode_png(render(f, layout(f, o.width, o.height)));
-      if (!out) throw std::runtime_error(path + ": cannot be written");
+      write(path, encode_png(render(f, layout(f, o.width, o.height))));
       pngs.push_back(path);
     }
   }

@@ -50,7 +50,8 @@ std::string governance_xml();
 // missing or unreadable, a certificate that does not verify against the identity CA (expired,
 // not yet valid, another CA), a key that is not the certificate's, or a governance or
 // permissions document whose signature does not verify against the permissions CA (tampered,
-// another CA). The message names the file.
+// another CA) or that grants nothing to the certificate's subject (another identity's). The
+// message names the file.
 std::string keystore_problem(const std::string& dir, const std::string& identity);
 
 // Why the certificate of identity folder `identity` is not that identity's ("" when its subject

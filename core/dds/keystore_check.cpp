@@ -60,7 +60,8 @@ Store trusting(X509* ca) {
 
 // The signed XML document `p7s` verified against the permissions CA, as Fast DDS does
 // (S/MIME, text mode, the signer's certificate embedded or the CA's own).
-std::string check_signed(const fs::path& p7s, X509* permissions_ca) {
+// `content` (when given) receives the signed document.
+std::string check_signed(const fs::path& p7s, X509* permissions_ca, std::string* content_text = nullptr) {
   std::string why;
   Bio b = open(p7s, why);
   if (!b) return why;
@@ -78,7 +79,40 @@ std::string check_signed(const fs::path& p7s, X509* permissions_ca) {
     return p7s.string() + ": its signature does not verify against the permissions CA (tampered, or signed by " +
            "another CA: " + ssl_error() + ")";
   }
+  if (content_text) {
+    char* data = nullptr;
+    const long n = BIO_get_mem_data(out.get(), &data);
+    content_text->assign(data, n > 0 ? static_cast<std::size_t>(n) : 0);
+  }
   return "";
+}
+
+// The common name of a certificate's subject ("" when it has none).
+std::string common_name(X509* cert) {
+  char cn[256] = {};
+  const int n = X509_NAME_get_text_by_NID(X509_get_subject_name(cert), NID_commonName, cn, sizeof cn);
+  return n > 0 ? std::string(cn, static_cast<std::size_t>(n)) : std::string();
+}
+
+// Whether one of the permissions document's grants names a subject whose CN is `cn`. Fast DDS
+// picks the grant whose <subject_name> is the certificate's subject; a document of another
+// role has none, and the participant is refused at creation.
+bool grants_common_name(const std::string& xml, const std::string& cn) {
+  const std::string open = "<subject_name>", close = "</subject_name>";
+  for (std::size_t at = xml.find(open); at != std::string::npos; at = xml.find(open, at + 1)) {
+    const std::size_t begin = at + open.size(), end = xml.find(close, begin);
+    if (end == std::string::npos) return false;
+    const std::string name = xml.substr(begin, end - begin);
+    for (std::size_t part = 0; part < name.size();) {
+      std::size_t comma = name.find(',', part);
+      if (comma == std::string::npos) comma = name.size();
+      std::string field = name.substr(part, comma - part);
+      field.erase(0, field.find_first_not_of(' '));
+      if (field == "CN=" + cn) return true;
+      part = comma + 1;
+    }
+  }
+  return false;
 }
 
 }  // namespace
@@ -117,7 +151,14 @@ std::string keystore_problem(const std::string& dir, const std::string& identity
   const Cert permissions_ca = read_cert(d / "permissions_ca.pem", why);
   if (!permissions_ca) return why;
   if (std::string w = check_signed(d / "governance.p7s", permissions_ca.get()); !w.empty()) return w;
-  if (std::string w = check_signed(d / identity / "permissions.p7s", permissions_ca.get()); !w.empty()) return w;
+  std::string permissions;
+  if (std::string w = check_signed(d / identity / "permissions.p7s", permissions_ca.get(), &permissions); !w.empty()) {
+    return w;
+  }
+  if (const std::string cn = common_name(cert.get()); !grants_common_name(permissions, cn)) {
+    return (d / identity / "permissions.p7s").string() + ": grants nothing to this folder's certificate (CN=" + cn +
+           "): it is another identity's permissions (copied from another role's folder?)";
+  }
   return "";
 }
 
@@ -126,11 +167,9 @@ std::string keystore_identity_mismatch(const std::string& dir, const std::string
   std::string why;
   const Cert cert = read_cert(cert_file, why);
   if (!cert) return "";  // keystore_problem's to say
-  char cn[256] = {};
-  const int n = X509_NAME_get_text_by_NID(X509_get_subject_name(cert.get()), NID_commonName, cn, sizeof cn);
   const std::string expected = "ddsrl-" + identity;
-  if (n > 0 && std::string(cn, static_cast<std::size_t>(n)) == expected) return "";
-  const std::string got = n > 0 ? std::string(cn, static_cast<std::size_t>(n)) : std::string();
+  const std::string got = common_name(cert.get());
+  if (got == expected) return "";
   const std::string role = got.rfind("ddsrl-", 0) == 0 ? got.substr(6) : "";
   return cert_file.string() + ": is the certificate of " +
          (role.empty() ? (got.empty() ? std::string("no common name") : "CN=" + got) : "the '" + role + "' identity") +

@@ -345,14 +345,18 @@ std::string run_name_problem(const std::string& run) {
     return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' || c == '_' ||
            c == '-';
   };
-  if (run.empty() || run.size() > 64) return "run name '" + run + "': 1 to 64 characters";
+  // A hostile name can be megabytes: the message quotes its start only.
+  const std::string quoted =
+      "run name '" + (run.size() <= 72 ? run : run.substr(0, 64) + "...' (" + std::to_string(run.size()) + " characters") +
+      (run.size() <= 72 ? "'" : ")");
+  if (run.empty() || run.size() > 64) return quoted + ": 1 to 64 characters";
   for (char c : run) {
     if (!allowed(c)) {
-      return "run name '" + run + "': only letters, digits, '.', '_' and '-' (DDS partitions match wildcards, and " +
+      return quoted + ": only letters, digits, '.', '_' and '-' (DDS partitions match wildcards, and " +
              "the name is a folder under runs/)";
     }
   }
-  if (run[0] == '.' || run[0] == '-') return "run name '" + run + "': must not start with '.' or '-'";
+  if (run[0] == '.' || run[0] == '-') return quoted + ": must not start with '.' or '-'";
   return "";
 }
 

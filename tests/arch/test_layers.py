@@ -25,7 +25,7 @@ RULES = {
     "launcher": ["experiment"],
     "bench": ["launcher"],
     "monitor": ["core/dds"],
-    "report": [],
+    "report": ["core/io"],
     "cli": ["bench", "monitor", "report"],
 }
 SOURCE_SUFFIXES = (".cpp", ".hpp", ".h", ".cc")

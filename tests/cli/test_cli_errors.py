@@ -210,14 +210,18 @@ def test_set_for_the_algorithm_switched_to_is_used(run, tmp_path, preset):
     assert r.returncode != 0 and "(--set a2c.n_steps=0): a2c.n_steps: 0 is out of range" in r.stderr, r.stderr[-500:]
 
 
-@pytest.mark.parametrize("name", ["*", "c?rtpole*", "[a-z]*", "../../x", "a/b", ".hidden", "-dash", "x" * 65])
+@pytest.mark.parametrize("name", ["*", "c?rtpole*", "[a-z]*", "../../x", "a/b", ".hidden", "-dash", "x" * 65, "x" * 100000],
+                         ids=lambda n: n if len(n) < 70 else f"{len(n)} characters")
 def test_run_names_that_are_wildcards_or_paths_are_refused(run, tmp_path, preset, name):
     # Run names are DDS partitions (which match wildcards) and folders under runs/.
     for command in (["launch", preset, "--run", name, "--run-dir", str(tmp_path / "run")],
                     ["replay", preset, "--run", name, "--domain", "230"],
-                    ["control", "stop", "--run", name, "--domain", "230", "--wait", "0.1"]):
+                    ["control", "stop", "--run", name, "--domain", "230", "--wait", "0.1"],
+                    ["top", "--once", "--run", name, "--domain", "230", "--seconds", "0.1"]):
         r = run(command)
-        assert r.returncode != 0 and "run name" in r.stderr, f"{command[0]} --run {name!r}: {r.stderr[-300:]!r}"
+        # A command line's fault (64), quoting a hostile name by its start only.
+        assert r.returncode == 64 and "run name" in r.stderr, f"{command[0]} --run {name!r}: {r.stderr[-300:]!r}"
+        assert len(r.stderr) < 400, f"{command[0]}: the name is not echoed whole: {len(r.stderr)} characters"
     assert not (tmp_path / "run").exists(), "nothing was started or written"
 
 
@@ -225,6 +229,11 @@ def test_domains_the_transport_cannot_serve_are_refused(run, tmp_path, preset):
     for domain in ("232", "300", "-1"):
         r = run(["launch", preset, "--domain", domain, "--run-dir", str(tmp_path / "run")])
         assert r.returncode != 0 and "domain" in r.stderr.lower(), f"--domain {domain}: {r.stderr[-300:]!r}"
+        # Every command that takes a domain takes the same range.
+        for command in (["top", "--once", "--seconds", "0.1"], ["control", "stop", "--run", "r", "--wait", "0.1"],
+                        ["bench", "transport", "--seconds", "0.1"], ["replay", preset]):
+            r = run([*command, "--domain", domain])
+            assert r.returncode == 64 and "domain" in r.stderr.lower(), f"{command[0]} --domain {domain}: {r.stderr!r}"
     # 231 can serve a few participants, not 200 actors: refused before anything starts.
     r = run(["launch", preset, "--domain", "231", "--actors", "200", "--run-dir", str(tmp_path / "run")])
     assert r.returncode != 0 and "65535" in r.stderr, f"a domain too high for 200 actors: {r.stderr[-300:]!r}"
@@ -241,7 +250,7 @@ def test_a_run_folder_that_holds_a_run_is_refused(run, tmp_path, preset):
     assert (folder / "metrics.csv").read_text() == "seconds,env_steps\n1,100\n", "the old run's files are untouched"
     for extra in (["--set", "stop.env_steps=5"], ["--actors", "2"], ["--domain", "7"], ["--overwrite"]):
         r = run(["launch", "--resume", str(folder), *extra])
-        assert r.returncode != 0 and extra[0] in r.stderr, f"--resume with {extra}: refused, not ignored: {r.stderr[-300:]!r}"
+        assert r.returncode == 64 and extra[0] in r.stderr, f"--resume with {extra}: refused, not ignored: {r.stderr[-300:]!r}"
     r = run(["launch", "--resume", str(tmp_path / "nothing-here")])
     assert r.returncode != 0 and "run.json" in r.stderr, f"--resume of a folder without a run: {r.stderr[-300:]!r}"
 
@@ -251,7 +260,7 @@ def test_checkpoint_paths_outside_the_run_folder_are_refused_before_sending(run,
     # A checkpoint is written under RUN/checkpoints by the processes themselves; ddsrl control
     # refuses anything else up front (and so would every process).
     r = run(["control", "checkpoint", "--path", path, "--run", "x", "--domain", "230", "--wait", "0.1"])
-    assert r.returncode != 0 and "path" in r.stderr.lower(), f"--path {path!r}: {r.stderr[-300:]!r}"
+    assert r.returncode == 64 and "path" in r.stderr.lower(), f"--path {path!r}: {r.returncode} {r.stderr[-300:]!r}"
     assert "listening" not in r.stderr, "refused before waiting for any process"
 
 
@@ -321,3 +330,17 @@ def test_interrupted_commands_exit_130(ddsrl, domain, sig):
     assert top.returncode == 130, f"top --once interrupted by {sig.name}: {top.returncode} {err[-300:]!r}"
     assert time.monotonic() - started < 15, "it ended when interrupted, not after its 60 s"
     assert "runs" in json.loads(out.strip().splitlines()[-1]), f"what it heard is still printed: {out!r}"
+    # bench transport stops the fleet it started and gives no result: 130 too (143 is launch's
+    # "resumable" alone).
+    bench = subprocess.Popen([ddsrl, "bench", "transport", "--seconds", "60", "--json", "--domain", str(domain)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _until(lambda: _catches(bench.pid, signal.SIGINT, signal.SIGTERM)
+               and len(os.listdir(f"/proc/{bench.pid}/task")) > 2, 20, "bench's DDS participant")
+        bench.send_signal(sig)
+        out, err = bench.communicate(timeout=30)
+    finally:
+        bench.kill()
+        bench.wait()
+    assert bench.returncode == 130, f"bench transport interrupted by {sig.name}: {bench.returncode} {err[-300:]!r}"
+    assert "no result" in err and out.strip() == "", f"nothing measured is printed as a result: {out[-300:]!r}"

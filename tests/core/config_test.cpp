@@ -67,6 +67,33 @@ TEST(Config, OverridesSetNestedKeysWithTypes) {
   EXPECT_NE(error_of([&] { root.apply_overrides({"nonsense"}); }).find("key=value"), std::string::npos);
 }
 
+TEST(Config, OverridesAreReadAsTheSameLineOfAFileWouldBe) {
+  ConfigNode root = ConfigNode::load_string(kText, "x.yaml");
+  // Text after a flow value is an error in a file ("hidden: [8] garbage"), so it is one here:
+  // yaml-cpp alone would read the first value and drop the rest.
+  EXPECT_EQ(error_of([&] { root.apply_overrides({"policy.hidden=[8] garbage"}); }),
+            "--set policy.hidden: text after the value in '[8] garbage' (quote it if it is one string)");
+  EXPECT_NE(error_of([&] { root.apply_overrides({"policy.hidden=[8"}); }).find("--set policy.hidden=[8: "),
+            std::string::npos);
+  // Every part of a dotted key is a name: "seed." is a typo, not "seed".
+  for (const char* item : {"seed.=5", ".seed=5", "ppo..epochs=4"}) {
+    EXPECT_NE(error_of([&] { root.apply_overrides({item}); }).find("an empty name in the dotted key"), std::string::npos)
+        << item;
+  }
+  // A quoted string keeps its spaces; a flow mapping is still one value.
+  root.apply_overrides({"env='Pendulum-v1'", "ppo={epochs: 3, gamma: 0.9}"});
+  EXPECT_EQ(root.required_text("env"), "Pendulum-v1");
+  EXPECT_EQ(root.child("ppo").integer("epochs", 1, 1, 100), 3);
+  // A hostile value of 100k characters is quoted by its start only, wherever it is reported.
+  const std::string huge(100000, 'x');
+  ConfigNode big = ConfigNode::load_string(kText, "x.yaml");
+  big.apply_overrides({"seed=" + huge});
+  const std::string m = error_of([&] { big.integer("seed", 1, 0, 9); });
+  EXPECT_LT(m.size(), 300u) << m.substr(0, 300);
+  EXPECT_NE(m.find("(100005 characters)"), std::string::npos) << m;
+  EXPECT_LT(error_of([&] { big.apply_overrides({"seed=[" + huge}); }).size(), 400u);
+}
+
 TEST(Config, ErrorsInOverridesNameTheOverrideNotALineOfTheFile) {
   // A --set value is parsed from its own one-line text: its marks are of that text, and
   // "x.yaml:1" would point a user at the wrong place.

@@ -312,6 +312,8 @@ def test_outside_stop(launch, ddsrl, domain, wait_for):
     r = subprocess.run([ddsrl, "control", "stop", "--run", f.run, "--domain", str(domain), "--expect", "5"],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, f"the stop reached the launcher, replay, learner and 2 actors: {r.stdout}{r.stderr}"
+    # Counted before the stopped processes left (they unmatch once they acknowledged).
+    assert f"stop delivered to 5 processes of run {f.run}" in r.stdout, r.stdout
     code = f.finish(60)
     print(json.dumps(f.summary))
     assert code == 3, f"a stop from outside has its own exit status, 3 (got {code}: {f.summary.get('reason')})"

@@ -285,6 +285,12 @@ def test_refused_at_start(ddsrl, configs, domain, tmp_path):
     wrong_key = swapped(good, str(tmp_path / "wrong-key"), "actor", "actor")
     shutil.copy(os.path.join(good, "learner", "key.pem"), os.path.join(wrong_key, "actor", "key.pem"))
     cases.append(("another identity's key", wrong_key, os.path.join(wrong_key, "actor", "key.pem"), "is not the key"))
+    # Signed by the right CA, but granting the learner: Fast DDS would refuse the participant
+    # with no file named (and the launcher restarted the actor until it gave up).
+    wrong_grant = swapped(good, str(tmp_path / "wrong-permissions"), "actor", "actor")
+    shutil.copy(os.path.join(good, "learner", "permissions.p7s"), os.path.join(wrong_grant, "actor", "permissions.p7s"))
+    cases.append(("another identity's permissions", wrong_grant, os.path.join(wrong_grant, "actor", "permissions.p7s"),
+                  "grants nothing to this folder's certificate (CN=ddsrl-actor)"))
     for what, keystore, named, reason in cases:
         p = role(ddsrl, configs, domain, keystore)
         assert p.returncode == 1, f"{what}: refused at start (got {p.returncode}): {p.stderr[-400:]}"
@@ -294,6 +300,13 @@ def test_refused_at_start(ddsrl, configs, domain, tmp_path):
                         "--domain", str(domain), "--run-dir", str(tmp_path / "run"), "--security", expired],
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 1 and "cert.pem" in p.stderr and "expired" in p.stderr, p.stderr[-400:]
+    # Refused before its run folder was written: a retry into it needs no --overwrite.
+    assert not (tmp_path / "run").exists(), f"a refused launch wrote {os.listdir(tmp_path / 'run')}"
+    p = subprocess.run([ddsrl, "launch", os.path.join(configs, "cartpole_ppo.yaml"), "--run", "refused-launch",
+                        "--domain", str(domain), "--run-dir", str(tmp_path / "run"), "--security", wrong_grant],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 1 and "actor/permissions.p7s: grants nothing" in p.stderr, p.stderr[-400:]
+    assert not (tmp_path / "run").exists(), "refused before anything started"
     # A role folder copied from another role authenticates (the CA signed it) but has only that
     # role's permissions: the launcher refuses it before a process starts (it would restart
     # the actor until it gave up), naming the folder and whose identity it holds.
@@ -304,7 +317,7 @@ def test_refused_at_start(ddsrl, configs, domain, tmp_path):
     named = os.path.join(copied, "actor", "cert.pem")
     assert p.returncode == 1 and f"{named}: is the certificate of the 'monitor' identity, not of 'actor'" in p.stderr, \
         p.stderr[-400:]
-    assert not (tmp_path / "run-copied" / "actor-0.log").exists(), "no process was started"
+    assert not (tmp_path / "run-copied").exists(), "no process was started, no run folder written"
     # By hand, such a folder warns and its permissions decide: a monitor's may not publish
     # Control. Fast DDS's own error lines go to stderr with ours, never to stdout (a command's
     # output: `top --once --json` prints its one JSON object there).

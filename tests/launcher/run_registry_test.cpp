@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -86,4 +87,19 @@ TEST(RunRegistry, OnlyABenchFolderWhoseOwnerIsGoneIsRemoved) {
     fs::remove(link);
   }
   fs::remove_all(target);
+}
+
+TEST(RunRegistry, UnreadableEntriesAreDroppedAndReported) {
+  Registry r;
+  std::ofstream(r.dir / "torn.json") << R"({"run":"torn","domain":7,"launcher_pi)";
+  std::ofstream(r.dir / "typed.json") << R"({"run":"typed","domain":"seven","launcher_pid":1,"launcher_start":12345,"files":[]})";
+  r.dead_entry("fine", "[]", "");
+  const RunRegistry::Cleaned c = RunRegistry(r.dir.string()).clean_dead_runs();
+  EXPECT_EQ(c.runs, std::vector<std::string>{"fine"});
+  ASSERT_EQ(c.unreadable.size(), 2u);
+  std::vector<std::string> names;
+  for (const std::string& u : c.unreadable) names.push_back(u.substr(0, u.find(':')));
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"torn.json", "typed.json"})) << "each named, with why";
+  EXPECT_TRUE(fs::is_empty(r.dir)) << "and dropped";
 }

@@ -137,6 +137,11 @@ TEST(Screen, SortsSelectsAndFitsTheWidth) {
   EXPECT_EQ(runs[0].run, "fast");
   const std::string text = plain_text(runs, st);
   EXPECT_NE(text.find("run unknown:"), std::string::npos) << text;
+  // The keys are the screen's: --once's text has no line of them, a screen has one.
+  EXPECT_EQ(text.find("keys:"), std::string::npos) << text;
+  bool screen_has_keys = false;
+  for (const std::string& line : render(runs, st)) screen_has_keys |= line.find("keys:") != std::string::npos;
+  EXPECT_TRUE(screen_has_keys);
   for (const std::string& line : render(runs, st)) {
     std::string visible;
     for (std::size_t i = 0; i < line.size(); ++i) {
