@@ -376,7 +376,7 @@ class Launcher {
           break;
         case Supervisor::Event::kRestarting:
           log::warn() << p.name() << " " << e.how << "; restarting in " << std::to_string(e.backoff).substr(0, 3)
-                      << " s (restart " << p.restarts << ", see " << p.log << ")";
+                      << " s (restart " << p.restarts + (p.count_when_restarted ? 1 : 0) << ", see " << p.log << ")";
           died_at_[p.key()] = Clock::now();
           fleet_status_.mark_down(p.key());
           ready_mark_.erase(p.key());

@@ -69,12 +69,22 @@ std::vector<Supervisor::Event> Supervisor::reap() {
     const double backoff = std::min(8.0, 0.5 * std::pow(2.0, p->quick_deaths));
     p->waiting_restart = true;
     p->restart_at = Clock::now() + std::chrono::milliseconds(static_cast<long>(backoff * 1000));
-    ++p->restarts;
-    ++restarts_;
+    // A death is counted at once. An actor that exited 0 was asked to stop (a signal, or a
+    // stop Control the launcher may not have read yet): it counts only once restarted, so a
+    // fleet's stop is not counted as restarts.
+    p->count_when_restarted = status && WIFEXITED(*status) && WEXITSTATUS(*status) == 0;
+    if (!p->count_when_restarted) {
+      ++p->restarts;
+      ++restarts_;
+    }
     events.push_back({Event::kRestarting, p.get(), how, backoff});
   }
   for (auto& p : procs_) {
     if (p->waiting_restart && Clock::now() >= p->restart_at) {
+      if (p->count_when_restarted) {
+        ++p->restarts;
+        ++restarts_;
+      }
       ++p->incarnation;
       spawn(*p);
       events.push_back({Event::kRestarted, p.get(), ""});

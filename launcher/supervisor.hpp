@@ -27,6 +27,7 @@ struct Proc {
   std::unique_ptr<ChildProcess> child;
   std::string log;
   int restarts = 0, quick_deaths = 0;
+  bool count_when_restarted = false;  // the pending restart follows an exit 0 (see reap())
   std::chrono::steady_clock::time_point started, restart_at;
   bool waiting_restart = false, given_up = false;
   bool killed = false;  // kill_stalled() has sent this life its SIGKILL (it runs until reaped)

@@ -323,6 +323,8 @@ def test_outside_stop(launch, ddsrl, domain, wait_for):
     assert f.summary["stop_reason"] == "stopped" and "failed" not in f.stderr(), \
         f"a learner that exits 0 on request is not a failure: {f.summary['reason']}"
     assert "control-0" in f.summary["reason"], f.summary["reason"]
+    # Actors the stop ended exit 0 as the launcher hears it: none is counted as restarted.
+    assert f.summary["actor_restarts"] == 0, f"a stop is no restart: {f.summary['actor_restarts']}"
     assert f.summary["eval_mean"] is not None, "the final weights were evaluated: no NaN in the summary"
     # The processes' own last words say who stopped them, in their logs and their last Status.
     learner_log = read(os.path.join(f.dir, "learner.log"))
