@@ -80,6 +80,8 @@ learner::LearnerNodeOptions learner_options(const RunConfig& c, const FleetArgs&
   o.id = node_id(a, "learner");
   o.algorithm = c.algorithm;
   o.learners = c.fleet.learners;
+  o.group_peer_timeout = std::chrono::milliseconds(static_cast<long>(c.fleet.group_peer_seconds * 1000));
+  o.group_absent_timeout = std::chrono::milliseconds(static_cast<long>(c.fleet.group_round_seconds * 1000));
   if (o.learners > 1) {
     // Each of L learners trains on its part of every batch (checked when the config loaded).
     std::string why;

@@ -72,6 +72,8 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   fc.pacing_timeout = f.number("pacing_timeout", fc.pacing_timeout, 0.01, 3600);
   fc.stall_seconds = f.number("stall_seconds", fc.stall_seconds, 1, 86400);
   fc.snapshot_seconds = f.number("snapshot_seconds", fc.snapshot_seconds, 0, 86400);
+  fc.group_peer_seconds = f.number("group_peer_seconds", fc.group_peer_seconds, 0.5, 3600);
+  fc.group_round_seconds = f.number("group_round_seconds", fc.group_round_seconds, 1, 86400);
   fc.replay_shards = static_cast<int>(f.integer("replay_shards", 1, 1, core::kMaxReplayShards));
   if (fc.replay_shards > fc.actors) {
     throw core::ConfigError(c.path + ": fleet.replay_shards is " + std::to_string(fc.replay_shards) + " but fleet.actors " +

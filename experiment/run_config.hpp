@@ -46,6 +46,11 @@ struct FleetConfig {
   // averaged at every update, the lowest-index living learner publishes. dqn and ppo only; at
   // most 8; with replay shards, each learner draws its part of every batch from every shard.
   int learners = 1;
+  // A learner group's bounds (learner/node/learner_group.hpp): a member silent this long
+  // while the others wait in a round is dropped (peer), and one that sees the others but has
+  // no part of its own for this long (its actors gone) leaves the round (round).
+  double group_peer_seconds = 5;
+  double group_round_seconds = 60;
 
   int actor_envs(int envs) const { return envs_per_actor > 0 ? envs_per_actor : std::max(1, envs / actors); }
 };

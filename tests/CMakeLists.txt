@@ -344,3 +344,5 @@ target_compile_definitions(replay_learners_test PRIVATE DDSRL_SOURCE_DIR="${PROJ
 ddsrl_test(report_test SOURCES report/report_test.cpp LIBS ddsrl_report)
 ddsrl_test(fleet_view_test SOURCES monitor/fleet_view_test.cpp LIBS ddsrl_monitor)
 ddsrl_test(run_folder_test SOURCES experiment/run_folder_test.cpp LIBS ddsrl_experiment)
+ddsrl_test(roles_test SOURCES experiment/roles_test.cpp LIBS ddsrl_experiment)
+target_compile_definitions(roles_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -66,6 +66,7 @@ LearnerNode::LearnerNode(LearnerNodeOptions options)
     LearnerGroup::Options g;
     g.learners = options_.learners;
     g.peer_timeout = options_.group_peer_timeout;
+    g.absent_timeout = options_.group_absent_timeout;
     g.admit = [this](const std::string& role, std::uint32_t index, std::uint32_t incarnation) {
       return loop_->gate().admit(role, index, incarnation);
     };

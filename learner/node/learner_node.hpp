@@ -70,7 +70,8 @@ struct LearnerNodeOptions {
   int inflight = 4;       // batches (rollouts: requests per shard) kept outstanding
   int replay_shards = 1;  // fleet.replay_shards
   int learners = 1;       // fleet.learners: the group this one is learner id.index of
-  std::chrono::milliseconds group_peer_timeout{5000};  // LearnerGroup::Options::peer_timeout
+  std::chrono::milliseconds group_peer_timeout{5000};     // LearnerGroup::Options::peer_timeout
+  std::chrono::milliseconds group_absent_timeout{60000};  // LearnerGroup::Options::absent_timeout
   // The most a shard's table holds (transitions): a reply or progress claiming more is refused.
   std::int64_t shard_capacity = std::int64_t{1} << 40;
   // Rollouts.
