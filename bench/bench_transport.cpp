@@ -563,7 +563,7 @@ class Bench {
     const auto period = std::chrono::nanoseconds(static_cast<long>(1e9 / a_.param_hz));
     const auto end = Clock::now() + std::chrono::milliseconds(static_cast<long>(a_.seconds * 1000));
     std::uint64_t version = 1;
-    for (auto next = Clock::now(); Clock::now() < end; next += period) {
+    for (auto next = Clock::now(); Clock::now() < end && !core::stop_requested(); next += period) {
       std::this_thread::sleep_until(next);
       m.version(version++);
       m.updates(now_ns());
@@ -631,13 +631,16 @@ int run_bench_transport(TransportArgs a) {
     results.push_back(bench.experience(mode));
     if (core::stop_requested()) break;
   }
-  // SIGINT or SIGTERM: what was measured so far is not a result. 130 for both, as the help's
-  // table says of every command but launch (whose 143 means "resumable").
-  if (core::stop_requested()) {
+  // SIGINT or SIGTERM, in either phase: what was measured so far is not a result. 130 for
+  // both, as the help's table says of every command but launch (whose 143 means "resumable").
+  const auto interrupted = [] {
+    if (!core::stop_requested()) return false;
     std::cerr << "ddsrl bench transport: interrupted (signal " << core::stop_signal() << "); no result\n";
-    return 130;
-  }
+    return true;
+  };
+  if (interrupted()) return 130;
   const json params = bench.parameters();
+  if (interrupted()) return 130;
   json out = {{"qos", a.qos}, {"security", a.security}, {"config", a.config}, {"env", c.env_id},
               {"writers", a.writers}, {"chunk_steps", c.fleet.chunk_steps}, {"transitions_per_chunk", steps_per_chunk},
               {"seconds", a.seconds}, {"pacing_window", a.pacing_window >= 0 ? a.pacing_window : c.fleet.pacing_window}};

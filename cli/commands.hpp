@@ -32,8 +32,9 @@ inline constexpr const char* kExitStatuses =
 CLI::Validator config_file();
 // A finite number: CLI::Range lets NaN through (every comparison with it is false).
 CLI::Validator finite_number();
-// A run name that core::dds::run_name_problem() accepts (a DDS partition without wildcards).
-CLI::Validator run_name();
+// A run name that core::dds::run_name_problem() accepts (a DDS partition without wildcards),
+// or (empty_means_all) an empty one: every run.
+CLI::Validator run_name(bool empty_means_all = false);
 // A path confined to RUN/checkpoints (core::confined_path), as `control checkpoint --path` takes.
 CLI::Validator checkpoint_path();
 

@@ -74,8 +74,9 @@ void add_fleet_commands(CLI::App& app, int& exit_code) {
       cmd->add_option("--actors", launch->actors, "actor processes (default: fleet.actors, 4)")->check(CLI::Range(1, 256));
   CLI::Option* qos = cmd->add_option("--qos", launch->qos, "Fast DDS profile file (default: qos/default.xml of the data folder)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--security", launch->security, "DDS Security keystore (ddsrl security init), passed to every process")
-      ->check(CLI::ExistingDirectory);
+  CLI::Option* keystore =
+      cmd->add_option("--security", launch->security, "DDS Security keystore (ddsrl security init), passed to every process")
+          ->check(CLI::ExistingDirectory);
   CLI::Option* set = cmd->add_option("--set", launch->overrides, "override a config key: dotted.key=value")->take_all();
   CLI::Option* run_dir = cmd->add_option("--run-dir", launch->run_dir, "run folder (default: runs/RUN)");
   CLI::Option* run = cmd->add_option("--run", launch->run, "run name and DDS partition (default: CONFIG-TIME-PID)")
@@ -91,7 +92,9 @@ void add_fleet_commands(CLI::App& app, int& exit_code) {
       cmd->add_flag("--overwrite", launch->overwrite, "start a new run in a run folder that holds one, removing its files");
   // A resumed run is the run as it was (its folder's config, name, domain and QoS): what would
   // change it is a wrong command line (the launcher refuses it too, for callers of launch()).
-  for (CLI::Option* changes : {config, actors, qos, set, run_dir, run, domain, remote, overwrite}) resume->excludes(changes);
+  for (CLI::Option* changes : {config, actors, qos, keystore, set, run_dir, run, domain, remote, overwrite}) {
+    resume->excludes(changes);
+  }
   cmd->add_flag("--json", launch->json, "print the summary as one JSON object last");
   cmd->callback([launch, &exit_code] {
     launch->log_level = core::log::level_name(core::log::level());

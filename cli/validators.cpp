@@ -30,8 +30,12 @@ CLI::Validator finite_number() {
       "FINITE");
 }
 
-CLI::Validator run_name() {
-  return CLI::Validator([](std::string& value) { return core::dds::run_name_problem(value); }, "RUN");
+CLI::Validator run_name(bool empty_means_all) {
+  return CLI::Validator(
+      [empty_means_all](std::string& value) {
+        return empty_means_all && value.empty() ? std::string() : core::dds::run_name_problem(value);
+      },
+      "RUN");
 }
 
 CLI::Validator checkpoint_path() {

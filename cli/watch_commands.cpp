@@ -12,7 +12,7 @@ void add_watch_commands(CLI::App& app, int& exit_code) {
   auto t = std::make_shared<monitor::TopOptions>();
   CLI::App* top = app.add_subcommand("top", "live view of every run on a DDS domain, from their Status heartbeats");
   top->add_option("--domain", t->domain, "DDS domain id")->default_val(0)->check(CLI::Range(0, core::dds::kMaxDomain));
-  top->add_option("--run", t->run, "only this run (its DDS partition)")->check(run_name());
+  top->add_option("--run", t->run, "only this run (its DDS partition)")->check(run_name(/*empty_means_all=*/true));
   top->add_option("--qos", t->qos, "Fast DDS profile file (default: qos/default.xml of the data folder)")
       ->check(CLI::ExistingFile);
   top->add_option("--security", t->security, "DDS Security keystore (ddsrl security init): its monitor identity")

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <string_view>
 
 namespace ddsrl::core {
 
@@ -154,12 +155,16 @@ void ConfigNode::apply_overrides(const std::vector<std::string>& items) {
     const std::string text = item.substr(eq + 1);
     if (text.size() > kMaxConfigBytes) throw ConfigError(name + ": a value larger than 1 MiB");
     check_flow_nesting(text, name);
-    // A one-line value is read as the same line of a file would be ("key: TEXT"), so that text
-    // after a flow value ("[8] garbage") is the error it is there, not silently dropped.
-    const bool one_line = text.find_first_of("\r\n") == std::string::npos;
+    // A one-line flow or quoted value is read as the same line of a file would be ("key:
+    // TEXT"), so that text after it ("[8] garbage") is the error it is there, not silently
+    // dropped; anything else as before, by itself (a plain scalar has no "after": "8 x" is one
+    // string).
+    const std::size_t first = text.find_first_not_of(' ');
+    const bool flow = text.find_first_of("\r\n") == std::string::npos && first != std::string::npos &&
+                      std::string_view("[{\"'").find(text[first]) != std::string_view::npos;
     YAML::Node value;
     try {
-      if (one_line) {
+      if (flow) {
         const YAML::Node line = YAML::Load("v: " + text);
         if (!line.IsMap() || line.size() != 1 || !line["v"]) throw ConfigError(name + ": not one value: " + shown(text));
         value = line["v"];
@@ -169,7 +174,7 @@ void ConfigNode::apply_overrides(const std::vector<std::string>& items) {
     } catch (const YAML::Exception& e) {
       bool alone = false;  // the value parses by itself: what follows it is the fault
       try {
-        alone = one_line && (YAML::Load(text), true);
+        alone = flow && (YAML::Load(text), true);
       } catch (const YAML::Exception&) {
       }
       if (alone) throw ConfigError(name + ": text after the value in '" + shown(text) + "' (quote it if it is one string)");
@@ -208,7 +213,7 @@ std::string ConfigNode::where(const std::string& key, const YAML::Node& at) cons
 }
 
 void ConfigNode::fail(const std::string& key, const YAML::Node& at, const std::string& why) const {
-  throw ConfigError(where(key, at) + ": " + prefix_ + key + ": " + why);
+  throw ConfigError(where(key, at) + ": " + shown(prefix_ + key) + ": " + why);
 }
 
 bool ConfigNode::has(const std::string& key) const { return static_cast<bool>(node_[key]); }
@@ -317,7 +322,7 @@ void ConfigNode::expect_all_used() const {
     if (known_.count(key) != 0) continue;
     std::string valid;
     for (const std::string& k : known_) valid += (valid.empty() ? "" : ", ") + k;
-    throw ConfigError(where(key, kv.first) + ": " + prefix_ + key + ": unknown key (valid here: " + valid + ")");
+    throw ConfigError(where(key, kv.first) + ": " + shown(prefix_ + key) + ": unknown key (valid here: " + valid + ")");
   }
   for (const ConfigNode& c : children_) c.expect_all_used();
 }

@@ -109,10 +109,13 @@ class Launcher {
     } else {
       start_new();
     }
+    if (folder_) log::add_file(folder_->path("launcher.log"));  // a resumed run's refusal is logged there too
     check_before_start();
     // A new run's folder is written only now: a run refused above leaves nothing to --overwrite.
-    if (!folder_) create_folder();
-    log::add_file(folder_->path("launcher.log"));
+    if (!folder_) {
+      create_folder();
+      log::add_file(folder_->path("launcher.log"));
+    }
     problem_ = experiment::problem(c_);
     model_ = experiment::make_model(c_, problem_, 0);
     evaluator_ = std::make_unique<evaluation::Evaluator>(c_.env_id, c_.env_options, c_.eval_episodes, c_.seed + 1000);
@@ -166,7 +169,13 @@ class Launcher {
   }
 
   void create_folder() {
-    if (RunFolder::holds_a_run(new_dir_)) RunFolder::clear(new_dir_);
+    // Checked again: another launch into the same folder may have started since start_new().
+    if (RunFolder::holds_a_run(new_dir_)) {
+      if (!o_.overwrite) {
+        throw core::ConfigError(new_dir_.string() + " holds a run already (another launch started in it meanwhile)");
+      }
+      RunFolder::clear(new_dir_);
+    }
     folder_ = std::make_unique<RunFolder>(new_dir_, o_.config, c_.resolved_yaml);
     std::ofstream(folder_->path("run.json"))
         << json{{"run", fleet_.run}, {"domain", fleet_.domain}, {"qos", fleet_.qos}, {"security", fleet_.security},
@@ -190,6 +199,7 @@ class Launcher {
     if (!o_.run_dir.empty()) ignored.push_back("--run-dir");
     if (o_.remote_actors) ignored.push_back("--remote-actors");
     if (o_.overwrite) ignored.push_back("--overwrite");
+    if (!o_.security.empty()) ignored.push_back("--security");
     if (!ignored.empty()) {
       std::string list;
       for (const auto& name : ignored) list += (list.empty() ? "" : ", ") + name;
@@ -376,7 +386,9 @@ class Launcher {
           break;
         case Supervisor::Event::kRestarting:
           log::warn() << p.name() << " " << e.how << "; restarting in " << std::to_string(e.backoff).substr(0, 3)
-                      << " s (restart " << p.restarts + (p.count_when_restarted ? 1 : 0) << ", see " << p.log << ")";
+                      << " s (" << (p.count_when_restarted ? "it exited as asked to stop; counted if it restarts"
+                                                       : "restart " + std::to_string(p.restarts))
+                      << ", see " << p.log << ")";
           died_at_[p.key()] = Clock::now();
           fleet_status_.mark_down(p.key());
           ready_mark_.erase(p.key());

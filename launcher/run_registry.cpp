@@ -97,14 +97,18 @@ RunRegistry::Cleaned RunRegistry::clean_dead_runs() const {
       const pid_t pid = entry.at("launcher_pid").get<pid_t>();
       const long long start = entry.at("launcher_start").get<long long>();
       if (start >= 0 && process_start_time(pid) == start) continue;  // alive
+      // Every field read before anything is removed: an entry found unreadable removed nothing.
       const auto files = entry.at("files").get<std::set<std::string>>();
-      cleaned.files += remove_abandoned_fastdds_files(files, entry.at("domain").get<int>());
-      if (const std::string scratch = entry.value("scratch", std::string()); is_scratch_folder(scratch)) {
+      const int domain = entry.at("domain").get<int>();
+      const std::string scratch = entry.value("scratch", std::string());
+      const std::string run = entry.at("run").get<std::string>();
+      cleaned.files += remove_abandoned_fastdds_files(files, domain);
+      if (is_scratch_folder(scratch)) {
         std::error_code failed;
         fs::remove_all(scratch, failed);
         if (!failed) ++cleaned.scratch_folders;
       }
-      cleaned.runs.push_back(entry.at("run").get<std::string>());
+      cleaned.runs.push_back(run);
     } catch (const std::exception& error) {
       // Unreadable: written by something else, or torn. Leave files alone; drop the entry.
       std::string why = error.what();

@@ -160,9 +160,18 @@ nlohmann::json write_report(const ReportOptions& o) {
   for (const std::string& dir : o.runs) runs.push_back(load_run(dir));
   const std::vector<Figure> figures = build_figures(runs);
   // Each file whole or not at all: a report interrupted while it renders leaves the old
-  // file (or none), never a truncated page or an empty PNG.
+  // file (or none), never a truncated page or an empty PNG. A destination that is not a
+  // regular file (-o /dev/stdout, a FIFO, a link) is written through, as it was given.
   const auto write = [](const std::string& path, const std::string& bytes) {
-    core::io::write_file_atomic(path, std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+    std::error_code ec;
+    const fs::file_status st = fs::symlink_status(path, ec);
+    if (ec || !fs::exists(st) || fs::is_regular_file(st)) {
+      core::io::write_file_atomic(path, std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+      return;
+    }
+    std::ofstream out(path, std::ios::binary);
+    out << bytes;
+    if (!out) throw std::runtime_error(path + ": cannot be written");
   };
   write(o.out, html_page(o, runs, figures));
   nlohmann::json pngs = nlohmann::json::array();

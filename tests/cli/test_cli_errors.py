@@ -248,7 +248,8 @@ def test_a_run_folder_that_holds_a_run_is_refused(run, tmp_path, preset):
     r = run(["launch", preset, "--run-dir", str(folder), "--domain", "230"])
     assert r.returncode != 0 and "--resume" in r.stderr and "--overwrite" in r.stderr, r.stderr[-300:]
     assert (folder / "metrics.csv").read_text() == "seconds,env_steps\n1,100\n", "the old run's files are untouched"
-    for extra in (["--set", "stop.env_steps=5"], ["--actors", "2"], ["--domain", "7"], ["--overwrite"]):
+    for extra in (["--set", "stop.env_steps=5"], ["--actors", "2"], ["--domain", "7"], ["--overwrite"],
+                  ["--security", str(tmp_path)]):
         r = run(["launch", "--resume", str(folder), *extra])
         assert r.returncode == 64 and extra[0] in r.stderr, f"--resume with {extra}: refused, not ignored: {r.stderr[-300:]!r}"
     r = run(["launch", "--resume", str(tmp_path / "nothing-here")])

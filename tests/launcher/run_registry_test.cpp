@@ -93,13 +93,23 @@ TEST(RunRegistry, UnreadableEntriesAreDroppedAndReported) {
   Registry r;
   std::ofstream(r.dir / "torn.json") << R"({"run":"torn","domain":7,"launcher_pi)";
   std::ofstream(r.dir / "typed.json") << R"({"run":"typed","domain":"seven","launcher_pid":1,"launcher_start":12345,"files":[]})";
+  // Readable files but a bad name: found unreadable before anything was removed.
+  const std::string shm = "fastrtps_ddsrl_registry_test_" + std::to_string(getpid());
+  std::ofstream("/dev/shm/" + shm) << "x";
+  std::ofstream("/dev/shm/" + shm + "_el") << "x";  // its lock, free: the segment of a dead process
+  std::ofstream(r.dir / "named.json") << R"({"run":5,"domain":7,"launcher_pid":1,"launcher_start":12345,"files":[")"
+                                      << shm << R"(_el"]})";
   r.dead_entry("fine", "[]", "");
   const RunRegistry::Cleaned c = RunRegistry(r.dir.string()).clean_dead_runs();
   EXPECT_EQ(c.runs, std::vector<std::string>{"fine"});
-  ASSERT_EQ(c.unreadable.size(), 2u);
+  ASSERT_EQ(c.unreadable.size(), 3u);
   std::vector<std::string> names;
   for (const std::string& u : c.unreadable) names.push_back(u.substr(0, u.find(':')));
   std::sort(names.begin(), names.end());
-  EXPECT_EQ(names, (std::vector<std::string>{"torn.json", "typed.json"})) << "each named, with why";
+  EXPECT_EQ(names, (std::vector<std::string>{"named.json", "torn.json", "typed.json"})) << "each named, with why";
+  EXPECT_EQ(c.files, 0);
+  EXPECT_TRUE(fs::exists("/dev/shm/" + shm) && fs::exists("/dev/shm/" + shm + "_el")) << "an unreadable entry removed nothing";
+  fs::remove("/dev/shm/" + shm);
+  fs::remove("/dev/shm/" + shm + "_el");
   EXPECT_TRUE(fs::is_empty(r.dir)) << "and dropped";
 }

@@ -205,6 +205,15 @@ def test_png_export(ddsrl, runs, tmp_path):
             assert sum(abs(a - b) for a, b in zip(got, color)) < 120, \
                 f"{fid}.png at ({x}, {y}) shows the line's colour {color}: {got}"
         assert os.path.getsize(png / f"{fid}.png") < 200_000
+    # Written whole or not at all (a temporary file renamed over it): none is left beside them;
+    # a destination that is not a regular file is written through.
+    assert not [n for n in os.listdir(png) if ".tmp-" in n], os.listdir(png)
+    r = subprocess.run([ddsrl, "report", runs["ppo1"], "-o", "/dev/stdout"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.lstrip().startswith("<!DOCTYPE html>"), (r.stderr[-300:], r.stdout[:80])
+    link = tmp_path / "linked.html"
+    os.symlink(out, link)
+    r = subprocess.run([ddsrl, "report", runs["ppo1"], "-o", str(link)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and link.is_symlink(), "a link is written through, not replaced"
 
 
 def test_seeds_median_and_range(ddsrl, runs, tmp_path):
