@@ -143,11 +143,15 @@ def test_sigkill(launch):
     victims = f.pids((b"actor",))
     assert len(victims) == 3, f"three actor processes ({len(victims)})"
     os.kill(victims[0], signal.SIGKILL)
+    # An actor stopped by hand (SIGTERM: it exits 0, as asked) is restarted too, and counted
+    # once restarted (a fleet's own stop, which also ends actors with 0, is not).
+    os.kill(victims[1], signal.SIGTERM)
     code = f.finish(240)
     print(json.dumps(f.summary))
-    assert f.summary.get("actor_restarts", 0) >= 1, \
-        f"the launcher restarted the actor ({f.summary.get('actor_restarts')})"
+    assert f.summary.get("actor_restarts", 0) >= 2, \
+        f"the launcher restarted both actors ({f.summary.get('actor_restarts')})"
     assert "restarting" in f.stderr(), "and said so"
+    assert "exited as asked to stop; counted if it restarts" in f.stderr(), f.stderr()[-1500:]
     assert code == 0, f"the run still meets its rule (exit {code}: {f.summary.get('reason')})"
 
 
