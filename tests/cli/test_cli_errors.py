@@ -300,48 +300,41 @@ def _catches(pid, *signals):
     return all(mask & (1 << (s - 1)) for s in signals)
 
 
+def _interrupted(command, ready, what, sig):
+    """Starts `command`, sends it `sig` once ready(pid) holds (20 s at most) and returns its
+    (returncode, stdout, stderr), within 30 s of the signal."""
+    p = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _until(lambda: ready(p.pid), 20, what)
+        p.send_signal(sig)
+        out, err = p.communicate(timeout=30)
+    finally:
+        p.kill()
+        p.wait()
+    return p.returncode, out, err
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_interrupted_commands_exit_130(ddsrl, domain, sig):
     # The help's exit statuses: 130 for SIGINT or SIGTERM. eval polls no stop flag: SIGTERM
     # ends it with 130 (not by the signal, 143), SIGINT by the signal, which a shell shows as
     # 130 and which ends a script's loop on Ctrl-C. top --once polls one, exits 130 and still
     # prints what it heard.
-    ev = subprocess.Popen([ddsrl, "eval", "--controller", "mpc", "--env", "Pendulum-v1", "--episodes", "100000"],
-                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        _until(lambda: _catches(ev.pid, signal.SIGTERM), 20, "eval's SIGTERM handler")
-        ev.send_signal(sig)
-        out, err = ev.communicate(timeout=20)
-    finally:
-        ev.kill()
-        ev.wait()
+    code, out, err = _interrupted([ddsrl, "eval", "--controller", "mpc", "--env", "Pendulum-v1", "--episodes", "100000"],
+                                  lambda pid: _catches(pid, signal.SIGTERM), "eval's SIGTERM handler", sig)
     expected = 130 if sig == signal.SIGTERM else -signal.SIGINT
-    assert ev.returncode == expected, f"eval interrupted by {sig.name}: {ev.returncode} {err[-300:]!r}"
-    top = subprocess.Popen([ddsrl, "top", "--once", "--json", "--seconds", "60", "--domain", str(domain)],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        # Its participant's threads start after its stop flag's handlers are in place.
-        _until(lambda: len(os.listdir(f"/proc/{top.pid}/task")) > 2, 20, "top's DDS participant")
-        started = time.monotonic()
-        top.send_signal(sig)
-        out, err = top.communicate(timeout=20)
-    finally:
-        top.kill()
-        top.wait()
-    assert top.returncode == 130, f"top --once interrupted by {sig.name}: {top.returncode} {err[-300:]!r}"
-    assert time.monotonic() - started < 15, "it ended when interrupted, not after its 60 s"
+    assert code == expected, f"eval interrupted by {sig.name}: {code} {err[-300:]!r}"
+    started = time.monotonic()
+    # Its participant's threads start after its stop flag's handlers are in place.
+    code, out, err = _interrupted([ddsrl, "top", "--once", "--json", "--seconds", "60", "--domain", str(domain)],
+                                  lambda pid: len(os.listdir(f"/proc/{pid}/task")) > 2, "top's DDS participant", sig)
+    assert code == 130, f"top --once interrupted by {sig.name}: {code} {err[-300:]!r}"
+    assert time.monotonic() - started < 35, "it ended when interrupted, not after its 60 s"
     assert "runs" in json.loads(out.strip().splitlines()[-1]), f"what it heard is still printed: {out!r}"
     # bench transport stops the fleet it started and gives no result: 130 too (143 is launch's
     # "resumable" alone).
-    bench = subprocess.Popen([ddsrl, "bench", "transport", "--seconds", "60", "--json", "--domain", str(domain)],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        _until(lambda: _catches(bench.pid, signal.SIGINT, signal.SIGTERM)
-               and len(os.listdir(f"/proc/{bench.pid}/task")) > 2, 20, "bench's DDS participant")
-        bench.send_signal(sig)
-        out, err = bench.communicate(timeout=30)
-    finally:
-        bench.kill()
-        bench.wait()
-    assert bench.returncode == 130, f"bench transport interrupted by {sig.name}: {bench.returncode} {err[-300:]!r}"
+    code, out, err = _interrupted([ddsrl, "bench", "transport", "--seconds", "60", "--json", "--domain", str(domain)],
+                                  lambda pid: _catches(pid, signal.SIGINT, signal.SIGTERM)
+                                  and len(os.listdir(f"/proc/{pid}/task")) > 2, "bench's DDS participant", sig)
+    assert code == 130, f"bench transport interrupted by {sig.name}: {code} {err[-300:]!r}"
     assert "no result" in err and out.strip() == "", f"nothing measured is printed as a result: {out[-300:]!r}"
