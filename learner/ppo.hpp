@@ -32,7 +32,10 @@ struct PpoConfig {
   int minibatch_size = 256;     // samples per gradient step
   float clip_range = 0.2f;      // epsilon of the clipped surrogate
   bool anneal_clip = true;      // clip_range decays linearly to 0 with progress
-  bool clip_value = false;      // clip the value update to clip_range around the old value
+  // Clip the value update to clip_range around the old value (CleanRL's clip_vloss). The bound
+  // is in the return's units: CleanRL pairs it with reward normalization; on raw returns of
+  // hundreds (Pendulum-v1) it all but stops the critic (a sweep: -781 against -167).
+  bool clip_value = false;
   float ent_coef = 0.0f;        // entropy bonus weight
   float vf_coef = 0.5f;         // value-loss weight
   float max_grad_norm = 0.5f;   // global gradient-norm clip
