@@ -18,7 +18,8 @@ add_library(ddsrl_core STATIC
   signals.cpp
   log.cpp
   data_files.cpp
-  paths.cpp)
+  paths.cpp
+  quoted.cpp)
 target_include_directories(ddsrl_core PUBLIC ${DDSRL_INCLUDE_ROOT})
 target_link_libraries(ddsrl_core PUBLIC ddsrl_io ddsrl_nn Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json)
 if(DDSRL_SANITIZE)

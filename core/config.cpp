@@ -6,6 +6,8 @@
 #include <sstream>
 #include <string_view>
 
+#include "core/quoted.hpp"
+
 namespace ddsrl::core {
 
 namespace {
@@ -67,12 +69,8 @@ void check_tree(const YAML::Node& root, const std::string& name) {
   }
 }
 
-// An override as error messages quote it: a hostile value can be a megabyte, so only its start.
-std::string shown(const std::string& item) {
-  constexpr std::size_t kShown = 80;
-  if (item.size() <= kShown + 8) return item;
-  return item.substr(0, kShown) + "... (" + std::to_string(item.size()) + " characters)";
-}
+// An override as error messages quote it: a hostile value can be a megabyte.
+std::string shown(const std::string& item) { return quoted(item); }
 
 }  // namespace
 

@@ -12,4 +12,9 @@ namespace ddsrl::core {
 // with the reason in `why`.
 std::filesystem::path confined_path(const std::filesystem::path& base, const std::string& requested, std::string& why);
 
+// Makes `base` and the folders of `file` (a confined_path() result under `base`) and checks
+// that they resolve inside `base`: confined_path() is lexical, and a link planted under `base`
+// ("checkpoints/x -> /tmp") must not carry a write outside it. Returns "" or why not.
+std::string make_confined_folders(const std::filesystem::path& base, const std::filesystem::path& file);
+
 }  // namespace ddsrl::core

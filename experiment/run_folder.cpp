@@ -1,8 +1,12 @@
 #include "experiment/run_folder.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <sstream>
 #include <stdexcept>
@@ -45,9 +49,52 @@ double Rates::rate(const std::string& name, double count, double seconds) {
   return r;
 }
 
+namespace {
+
+constexpr const char* kLockFile = ".lock";
+
+// The pid a holder wrote into its lock file ("" when unreadable).
+std::string lock_owner(int fd) {
+  char buf[32] = {};
+  const ssize_t n = pread(fd, buf, sizeof buf - 1, 0);
+  return n > 0 ? "process " + std::string(buf, static_cast<std::size_t>(n)) : "another process";
+}
+
+}  // namespace
+
+std::string RunFolder::holder(const fs::path& dir) {
+  const int fd = ::open((dir / kLockFile).c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return "";
+  std::string who;
+  if (flock(fd, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK) who = lock_owner(fd);
+  ::close(fd);  // releases the lock if this call took it
+  return who;
+}
+
+void RunFolder::lock() {
+  // Close-on-exec: the launcher's children must not hold the folder after it died.
+  lock_fd_ = ::open((dir_ / kLockFile).c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_fd_ < 0) throw std::runtime_error(path(kLockFile) + ": cannot be opened: " + std::strerror(errno));
+  if (flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    const std::string who = errno == EWOULDBLOCK ? lock_owner(lock_fd_) : std::string(std::strerror(errno));
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+    throw std::runtime_error(dir_.string() + ": in use by " + who + " (a launch or train running in it)");
+  }
+  // The pid, for a second process's message (best effort: the lock is what counts).
+  const std::string pid = std::to_string(getpid());
+  [[maybe_unused]] const bool named =
+      ftruncate(lock_fd_, 0) == 0 && pwrite(lock_fd_, pid.data(), pid.size(), 0) == static_cast<ssize_t>(pid.size());
+}
+
+RunFolder::~RunFolder() {
+  if (lock_fd_ >= 0) ::close(lock_fd_);
+}
+
 RunFolder::RunFolder(const fs::path& dir, const std::string& source_config, const std::string& resolved_yaml) {
   fs::create_directories(dir);
   dir_ = fs::canonical(dir);
+  lock();
   std::ofstream config(dir_ / "config.yaml");
   config << "# resolved from " << fs::absolute(source_config).string() << "\n" << resolved_yaml;
   if (!config) throw std::runtime_error(path("config.yaml") + ": cannot be written");
@@ -62,6 +109,7 @@ std::unique_ptr<RunFolder> RunFolder::reopen(const fs::path& dir) {
   }
   std::unique_ptr<RunFolder> f(new RunFolder());
   f->dir_ = fs::canonical(dir);
+  f->lock();
   const auto append = [&](std::ofstream& out, const char* name, const char* header) {
     const bool fresh = !fs::exists(f->dir_ / name);
     out.open(f->dir_ / name, std::ios::app);

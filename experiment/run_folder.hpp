@@ -72,15 +72,25 @@ class Rates {
   std::map<std::string, std::pair<double, double>> last_;  // name -> (count, seconds)
 };
 
+// A run folder is held by the process that writes it (a launch or a train) for as long as it
+// lives: an flock on DIR/.lock, released by the kernel when the process dies, so that a second
+// launch (--overwrite, --resume) or train cannot clear or write a live run's files.
 class RunFolder {
  public:
-  // Creates `dir` (and its parents), writes config.yaml (`resolved_yaml` under a comment naming
-  // `source_config`) and the CSV headers. Throws std::filesystem::filesystem_error or
-  // std::runtime_error.
+  // Creates `dir` (and its parents), takes its lock, writes config.yaml (`resolved_yaml` under
+  // a comment naming `source_config`) and the CSV headers. Throws std::filesystem::
+  // filesystem_error or std::runtime_error (a live process holds the folder: naming it).
   RunFolder(const std::filesystem::path& dir, const std::string& source_config, const std::string& resolved_yaml);
-  // An existing run folder, continued (`launch --resume`): config.yaml stays as it is and the
-  // CSV files are appended to. Throws std::runtime_error when `dir` holds no run.
+  // An existing run folder, continued (`launch --resume`): its lock taken, config.yaml stays as
+  // it is and the CSV files are appended to. Throws std::runtime_error when `dir` holds no run
+  // or a live process holds it.
   static std::unique_ptr<RunFolder> reopen(const std::filesystem::path& dir);
+  ~RunFolder();
+  RunFolder(const RunFolder&) = delete;
+  RunFolder& operator=(const RunFolder&) = delete;
+
+  // "" when no live process holds `dir`, else who does ("process 1234").
+  static std::string holder(const std::filesystem::path& dir);
 
   // Whether `dir` holds (the files of) a run: a new run there must be asked for (--overwrite).
   static bool holds_a_run(const std::filesystem::path& dir);
@@ -101,8 +111,10 @@ class RunFolder {
  private:
   std::filesystem::path dir_;
   std::ofstream metrics_, evaluations_, learner_;
+  int lock_fd_ = -1;
 
   RunFolder() = default;
+  void lock();  // throws std::runtime_error naming the holder
 };
 
 // The last row of `dir`/metrics.csv by column name (empty when there is none): where a resumed

@@ -102,14 +102,19 @@ int send_control(const ControlRequest& a) {
   }
   std::cout << a.command << " delivered to " << listeners << " processes of run " << a.run << '\n';
   if (!checkpoint) return 0;
-  // Delivered is not written: wait until `expect` processes report this command's outcome.
+  // Delivered is not written: wait until `expect` processes report this command's outcome,
+  // the launcher not among them (it is counted as a listener, as for stop, but writes nothing;
+  // its own Status says it is there).
   const auto reports = std::max(deadline, Clock::now() + std::chrono::seconds(10));  // writing takes a while
   std::map<std::string, bool> outcome;  // "role-index" -> written
+  bool launcher = false;
+  const auto wanted = [&] { return std::max(1, a.expect - (launcher ? 1 : 0)); };
   msg::Status s;
-  while (static_cast<int>(outcome.size()) < a.expect && Clock::now() < reports) {
+  while (static_cast<int>(outcome.size()) < wanted() && Clock::now() < reports) {
     bool any = false;
     while (status->take(s)) {
       any = true;
+      launcher |= s.role() == "launcher";
       double seen = -1, ok = 0;
       for (const auto& counter : s.counters()) {
         if (counter.name() == "checkpoint.id") seen = counter.value();
@@ -124,8 +129,8 @@ int send_control(const ControlRequest& a) {
     if (!ok) ++failed;
     std::cout << "  " << who << (ok ? ": written" : ": NOT written (its log says why)") << '\n';
   }
-  if (static_cast<int>(outcome.size()) < a.expect) {
-    core::log::error() << "only " << outcome.size() << " of " << a.expect << " processes reported the checkpoint";
+  if (static_cast<int>(outcome.size()) < wanted()) {
+    core::log::error() << "only " << outcome.size() << " of " << wanted() << " processes reported the checkpoint";
     return 1;
   }
   if (failed > 0) {

@@ -169,6 +169,11 @@ class Launcher {
   }
 
   void create_folder() {
+    // A live run's folder is never cleared (RunFolder's lock; a dead or finished run's is).
+    if (const std::string who = RunFolder::holder(new_dir_); !who.empty()) {
+      throw core::ConfigError(new_dir_.string() + ": in use by " + who + " (a launch or train running in it): " +
+                              "--overwrite replaces only a run that ended");
+    }
     // Checked again: another launch into the same folder may have started since start_new().
     if (RunFolder::holds_a_run(new_dir_)) {
       if (!o_.overwrite) {
@@ -205,6 +210,9 @@ class Launcher {
       for (const auto& name : ignored) list += (list.empty() ? "" : ", ") + name;
       throw core::ConfigError("--resume continues the run of " + dir.string() + " with its own config, name, domain and QoS; " +
                               list + " cannot be given with it");
+    }
+    if (const std::string who = RunFolder::holder(dir); !who.empty()) {
+      throw core::ConfigError(dir.string() + ": in use by " + who + " (its launch is still running: nothing to resume)");
     }
     json run;
     try {

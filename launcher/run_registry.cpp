@@ -11,6 +11,7 @@
 #include <sstream>
 #include <string_view>
 
+#include "core/dds/participant.hpp"
 #include "launcher/shm_cleanup.hpp"
 
 namespace ddsrl::launcher {
@@ -92,6 +93,9 @@ RunRegistry::Cleaned RunRegistry::clean_dead_runs() const {
     if (e.path().extension() != ".json") continue;
     json entry;
     try {
+      // Not opened unless a plain file: a FIFO planted here would block the read for good.
+      std::error_code type_ec;
+      if (!fs::is_regular_file(fs::symlink_status(e.path(), type_ec))) throw std::runtime_error("not a regular file");
       std::ifstream in(e.path());
       entry = json::parse(in);
       const pid_t pid = entry.at("launcher_pid").get<pid_t>();
@@ -99,7 +103,11 @@ RunRegistry::Cleaned RunRegistry::clean_dead_runs() const {
       if (start >= 0 && process_start_time(pid) == start) continue;  // alive
       // Every field read before anything is removed: an entry found unreadable removed nothing.
       const auto files = entry.at("files").get<std::set<std::string>>();
-      const int domain = entry.at("domain").get<int>();
+      const json& d = entry.at("domain");
+      if (!d.is_number_integer() || d.get<long long>() < 0 || d.get<long long>() > core::dds::kMaxDomain) {
+        throw std::runtime_error("domain " + d.dump() + " is not one of 0.." + std::to_string(core::dds::kMaxDomain));
+      }
+      const int domain = d.get<int>();
       const std::string scratch = entry.value("scratch", std::string());
       const std::string run = entry.at("run").get<std::string>();
       cleaned.files += remove_abandoned_fastdds_files(files, domain);

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <span>
 #include <stdexcept>
 
@@ -173,6 +174,22 @@ nlohmann::json write_report(const ReportOptions& o) {
     out << bytes;
     if (!out) throw std::runtime_error(path + ": cannot be written");
   };
+  // Never over its own input (-o RUN/metrics.csv), checked before anything is written.
+  std::set<fs::path> inputs;
+  for (const std::string& dir : o.runs) {
+    std::error_code ec;
+    for (const char* name : kRunFiles) inputs.insert(fs::weakly_canonical(fs::path(dir) / name, ec));
+  }
+  std::vector<std::string> outputs{o.out};
+  for (const Figure& f : figures) {
+    if (!o.png_dir.empty()) outputs.push_back((fs::path(o.png_dir) / (f.id + ".png")).string());
+  }
+  for (const std::string& out : outputs) {
+    std::error_code ec;  // /dev/stdout to a pipe has no canonical form: it is no input either
+    if (const fs::path where = fs::weakly_canonical(out, ec); !ec && inputs.count(where)) {
+      throw std::runtime_error(out + ": is a file of a run folder this report reads; choose another output");
+    }
+  }
   write(o.out, html_page(o, runs, figures));
   nlohmann::json pngs = nlohmann::json::array();
   if (!o.png_dir.empty()) {

@@ -28,6 +28,7 @@ ddsrl_test(planning_test SOURCES evaluation/box_qp_test.cpp evaluation/ilqr_test
 ddsrl_test(idl_test SOURCES idl/idl_test.cpp LIBS ddsrl_idl)
 ddsrl_test(nn_test SOURCES core/nn_test.cpp LIBS ddsrl_core)
 ddsrl_test(config_test SOURCES core/config_test.cpp LIBS ddsrl_core)
+ddsrl_test(paths_test SOURCES core/paths_test.cpp LIBS ddsrl_core)
 ddsrl_test(obs_normalizer_test SOURCES core/obs_normalizer_test.cpp LIBS ddsrl_core)
 ddsrl_test(squashed_policy_test SOURCES core/squashed_policy_test.cpp LIBS ddsrl_core)
 # core/io and the files made with it (policy files); allocation_limit.cpp interposes malloc to

@@ -32,6 +32,7 @@
 #include "core/dds/test_transport.hpp"
 #include "core/dds/time.hpp"
 #include "core/log.hpp"
+#include "core/quoted.hpp"
 #include "idl/ddsrlPubSubTypes.h"
 
 namespace ddsrl::core::dds {
@@ -346,9 +347,7 @@ std::string run_name_problem(const std::string& run) {
            c == '-';
   };
   // A hostile name can be megabytes: the message quotes its start only.
-  const std::string quoted =
-      "run name '" + (run.size() <= 72 ? run : run.substr(0, 64) + "...' (" + std::to_string(run.size()) + " characters") +
-      (run.size() <= 72 ? "'" : ")");
+  const std::string quoted = "run name '" + core::quoted(run, 64) + "'";
   if (run.empty() || run.size() > 64) return quoted + ": 1 to 64 characters";
   for (char c : run) {
     if (!allowed(c)) {

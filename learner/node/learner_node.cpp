@@ -706,10 +706,10 @@ void LearnerNode::publish(bool next) {
 
 std::string LearnerNode::checkpoint(const std::string& path) {
   std::string why;
-  const std::filesystem::path file = core::confined_path(std::filesystem::path(options_.run_folder) / "checkpoints", path, why);
+  const std::filesystem::path base = std::filesystem::path(options_.run_folder) / "checkpoints";
+  const std::filesystem::path file = core::confined_path(base, path, why);
   if (file.empty()) return why;
-  std::error_code ec;
-  std::filesystem::create_directories(file.parent_path(), ec);
+  if (std::string why = core::make_confined_folders(base, file); !why.empty()) return why;
   try {
     core::write_policy_file(file.string(), options_.checkpoint_metadata, *model_);
   } catch (const std::exception& e) {

@@ -417,13 +417,13 @@ void ReplayService::apply_priorities(const msg::Priorities& p) {
 
 std::string ReplayService::checkpoint(const std::string& path) {
   std::string why;
-  const std::filesystem::path base = core::confined_path(std::filesystem::path(options_.run_folder) / "checkpoints", path, why);
+  const std::filesystem::path folder = std::filesystem::path(options_.run_folder) / "checkpoints";
+  const std::filesystem::path base = core::confined_path(folder, path, why);
   if (base.empty()) return why;
+  if (std::string why = core::make_confined_folders(folder, base); !why.empty()) return why;
   if (store_) {
     if (std::string why = snapshot(true); !why.empty()) return why;
   }
-  std::error_code ec;
-  std::filesystem::create_directories(base.parent_path(), ec);
   const std::string shard = options_.shards > 1 ? ".shard-" + std::to_string(options_.id.index) : "";
   for (auto& t : tables_) {
     const std::string file = base.string() + shard + "." + t->options().name + ".table";

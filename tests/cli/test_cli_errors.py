@@ -2,6 +2,7 @@
 
 By hand: /usr/bin/python3 -m pytest tests/cli/test_cli_errors.py --ddsrl build/ddsrl
 """
+import fcntl
 import json
 import os
 import signal
@@ -252,6 +253,16 @@ def test_a_run_folder_that_holds_a_run_is_refused(run, tmp_path, preset):
                   ["--security", str(tmp_path)]):
         r = run(["launch", "--resume", str(folder), *extra])
         assert r.returncode == 64 and extra[0] in r.stderr, f"--resume with {extra}: refused, not ignored: {r.stderr[-300:]!r}"
+    # A live run's folder (its launcher holds RUN/.lock) is neither replaced nor resumed.
+    with open(folder / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        lock.write("4242")
+        lock.flush()
+        for command in (["launch", preset, "--run-dir", str(folder), "--overwrite", "--domain", "230"],
+                        ["launch", "--resume", str(folder)]):
+            r = run(command)
+            assert r.returncode == 1 and "in use by process 4242" in r.stderr, f"{command}: {r.stderr[-300:]!r}"
+            assert (folder / "metrics.csv").read_text() == "seconds,env_steps\n1,100\n", "nothing was cleared"
     r = run(["launch", "--resume", str(tmp_path / "nothing-here")])
     assert r.returncode != 0 and "run.json" in r.stderr, f"--resume of a folder without a run: {r.stderr[-300:]!r}"
 

@@ -84,13 +84,13 @@ TEST(Config, OverridesAreReadAsTheSameLineOfAFileWouldBe) {
   root.apply_overrides({"env='Pendulum-v1'", "ppo={epochs: 3, gamma: 0.9}"});
   EXPECT_EQ(root.required_text("env"), "Pendulum-v1");
   EXPECT_EQ(root.child("ppo").integer("epochs", 1, 1, 100), 3);
-  // A hostile value of 100k characters is quoted by its start only, wherever it is reported.
+  // A hostile value of 100k bytes is quoted by its start only, wherever it is reported.
   const std::string huge(100000, 'x');
   ConfigNode big = ConfigNode::load_string(kText, "x.yaml");
   big.apply_overrides({"seed=" + huge});
   const std::string m = error_of([&] { big.integer("seed", 1, 0, 9); });
   EXPECT_LT(m.size(), 300u) << m.substr(0, 300);
-  EXPECT_NE(m.find("(100005 characters)"), std::string::npos) << m;
+  EXPECT_NE(m.find("(100005 bytes)"), std::string::npos) << m;
   EXPECT_LT(error_of([&] { big.apply_overrides({"seed=[" + huge}); }).size(), 400u);
 }
 

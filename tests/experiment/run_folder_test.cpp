@@ -1,6 +1,7 @@
 // The run folder both commands write, the progress line, the logging facade's levels and the
 // data folder's preset names.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -39,6 +40,27 @@ TEST(RunFolder, WritesFixedColumnsEmptyCellsForUnknownAndLongFormLearnerMetrics)
   EXPECT_EQ(slurp(dir / "learner_metrics.csv"), std::string(kLearnerColumns) + "\n1.5,100,7,train/value_loss,0.125\n")
       << "only names with '/', none with a comma";
   EXPECT_NE(slurp(dir / "config.yaml").find("env: CartPole-v1"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RunFolder, ALiveFolderIsHeldUntilItsWriterEnds) {
+  const auto dir = std::filesystem::temp_directory_path() / ("ddsrl-run-folder-lock-" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(RunFolder::holder(dir), "") << "no folder: nobody holds it";
+  {
+    RunFolder first(dir, "x.yaml", "env: CartPole-v1\n");
+    EXPECT_EQ(RunFolder::holder(dir), "process " + std::to_string(getpid()));
+    try {
+      RunFolder second(dir, "x.yaml", "env: CartPole-v1\n");
+      ADD_FAILURE() << "a second writer of a live folder";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("in use by process " + std::to_string(getpid())), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(RunFolder::reopen(dir), std::runtime_error);
+    EXPECT_EQ(RunFolder::holder(dir), "process " + std::to_string(getpid())) << "holder() left the lock as it was";
+  }
+  EXPECT_EQ(RunFolder::holder(dir), "") << "released with the RunFolder";
+  EXPECT_NE(RunFolder::reopen(dir), nullptr) << "and then resumable";
   std::filesystem::remove_all(dir);
 }
 

@@ -264,11 +264,13 @@ def test_checkpoint(launch, ddsrl, domain, tmp_path, wait_for):
     wait_for(lambda: any(int(r["policy_version"]) >= 3 for r in f.metrics()), 60, "parameters version 3")
     # Remote commands write only inside the run folder: --path is relative to RUN/checkpoints.
     path = os.path.join(f.dir, "checkpoints", "ck")
+    # --expect counts the launcher among the listeners (as for stop); it writes nothing.
     r = subprocess.run([ddsrl, "control", "checkpoint", "--path", "ck", "--run", f.run, "--domain", str(domain),
-                        "--expect", "4"], capture_output=True, text=True, timeout=60)
+                        "--expect", "5"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, \
-        f"ddsrl control delivered the command to replay, learner and 2 actors: {r.stdout}{r.stderr}"
-    assert r.stdout.count(": written") == 4, f"and every one reported it written: {r.stdout}"
+        f"ddsrl control delivered the command to launcher, replay, learner and 2 actors: {r.stdout}{r.stderr}"
+    assert "checkpoint delivered to 5 processes" in r.stdout, r.stdout
+    assert r.stdout.count(": written") == 4, f"and the four others reported it written: {r.stdout}"
     wait_for(lambda: os.path.exists(path) and os.path.exists(path + ".replay.table"), 30, "both checkpoint files")
     # The learner's checkpoint is a policy file; the replay's a table checkpoint with items.
     wait_for(lambda: os.path.getsize(path + ".replay.table") > 1000, 30, "the replay's table on disk")

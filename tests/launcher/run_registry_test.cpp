@@ -3,6 +3,7 @@
 #include "launcher/run_registry.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -100,13 +101,17 @@ TEST(RunRegistry, UnreadableEntriesAreDroppedAndReported) {
   std::ofstream(r.dir / "named.json") << R"({"run":5,"domain":7,"launcher_pid":1,"launcher_start":12345,"files":[")"
                                       << shm << R"(_el"]})";
   r.dead_entry("fine", "[]", "");
+  // A FIFO would block a read for good; a domain out of range would overflow the port range.
+  ASSERT_EQ(mkfifo((r.dir / "fifo.json").c_str(), 0600), 0);
+  std::ofstream(r.dir / "far.json") << R"({"run":"far","domain":1e9,"launcher_pid":1,"launcher_start":12345,"files":[]})";
   const RunRegistry::Cleaned c = RunRegistry(r.dir.string()).clean_dead_runs();
   EXPECT_EQ(c.runs, std::vector<std::string>{"fine"});
-  ASSERT_EQ(c.unreadable.size(), 3u);
+  ASSERT_EQ(c.unreadable.size(), 5u);
   std::vector<std::string> names;
   for (const std::string& u : c.unreadable) names.push_back(u.substr(0, u.find(':')));
   std::sort(names.begin(), names.end());
-  EXPECT_EQ(names, (std::vector<std::string>{"named.json", "torn.json", "typed.json"})) << "each named, with why";
+  EXPECT_EQ(names, (std::vector<std::string>{"far.json", "fifo.json", "named.json", "torn.json", "typed.json"}))
+      << "each named, with why";
   EXPECT_EQ(c.files, 0);
   EXPECT_TRUE(fs::exists("/dev/shm/" + shm) && fs::exists("/dev/shm/" + shm + "_el")) << "an unreadable entry removed nothing";
   fs::remove("/dev/shm/" + shm);

@@ -214,6 +214,14 @@ def test_png_export(ddsrl, runs, tmp_path):
     os.symlink(out, link)
     r = subprocess.run([ddsrl, "report", runs["ppo1"], "-o", str(link)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and link.is_symlink(), "a link is written through, not replaced"
+    # Never over its own input.
+    copy = tmp_path / "copy"
+    shutil.copytree(runs["ppo1"], copy)
+    before = (copy / "metrics.csv").read_bytes()
+    for name in ("metrics.csv", "summary.json"):
+        r = subprocess.run([ddsrl, "report", str(copy), "-o", str(copy / name)], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 1 and "a file of a run folder this report reads" in r.stderr, (name, r.stderr[-300:])
+    assert (copy / "metrics.csv").read_bytes() == before
 
 
 def test_seeds_median_and_range(ddsrl, runs, tmp_path):

@@ -1,0 +1,15 @@
+// Text that came from the outside (a command line, a config, a Control command) as messages
+// quote it: a hostile value can be a megabyte or carry terminal escapes, and an error message
+// must stay readable and harmless on a terminal.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+namespace ddsrl::core {
+
+// `text` with every control character (below 0x20, and 0x7f) shown as '?', cut to its first
+// `limit` bytes followed by "... (N bytes)" when longer. No quotes are added.
+std::string quoted(const std::string& text, std::size_t limit = 80);
+
+}  // namespace ddsrl::core
