@@ -163,8 +163,12 @@ class Launcher {
     fleet_.security = o_.security.empty() ? "" : fs::absolute(o_.security).lexically_normal().string();
     new_dir_ = o_.run_dir.empty() ? fs::path("runs") / fleet_.run : fs::path(o_.run_dir);
     if (RunFolder::holds_a_run(new_dir_) && !o_.overwrite) {
-      throw core::ConfigError(new_dir_.string() + " holds a run already: `ddsrl launch --resume " + new_dir_.string() +
-                              "` continues it, --overwrite replaces it, or choose another --run-dir");
+      // Only a launch's folder (run.json) can be resumed; a train's can be replaced.
+      const std::string resume = fs::exists(new_dir_ / "run.json")
+                                     ? "`ddsrl launch --resume " + new_dir_.string() + "` continues it, "
+                                     : std::string("it is not a launch's (no run.json), ");
+      throw core::ConfigError(new_dir_.string() + " holds a run already: " + resume +
+                              "--overwrite replaces it, or choose another --run-dir");
     }
   }
 

@@ -190,10 +190,16 @@ nlohmann::json write_report(const ReportOptions& o) {
       throw std::runtime_error(out + ": is a file of a run folder this report reads; choose another output");
     }
   }
+  // The PNGs' folder made before the page is written: a --png that cannot be one (a file,
+  // /dev/null) fails the report with nothing written.
+  if (!o.png_dir.empty()) {
+    std::error_code ec;
+    fs::create_directories(o.png_dir, ec);
+    if (!fs::is_directory(o.png_dir, ec)) throw std::runtime_error(o.png_dir + ": not a folder the PNGs can go in");
+  }
   write(o.out, html_page(o, runs, figures));
   nlohmann::json pngs = nlohmann::json::array();
   if (!o.png_dir.empty()) {
-    fs::create_directories(o.png_dir);
     for (const Figure& f : figures) {
       const std::string path = (fs::path(o.png_dir) / (f.id + ".png")).string();
       write(path, encode_png(render(f, layout(f, o.width, o.height))));

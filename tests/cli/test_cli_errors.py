@@ -246,6 +246,10 @@ def test_a_run_folder_that_holds_a_run_is_refused(run, tmp_path, preset):
     folder.mkdir()
     (folder / "config.yaml").write_text("env: CartPole-v1\n")
     (folder / "metrics.csv").write_text("seconds,env_steps\n1,100\n")
+    # A train's folder (no run.json): only --overwrite is offered, --resume could not continue it.
+    r = run(["launch", preset, "--run-dir", str(folder), "--domain", "230"])
+    assert r.returncode != 0 and "not a launch's" in r.stderr and "--overwrite" in r.stderr, r.stderr[-300:]
+    (folder / "run.json").write_text("{}")
     r = run(["launch", preset, "--run-dir", str(folder), "--domain", "230"])
     assert r.returncode != 0 and "--resume" in r.stderr and "--overwrite" in r.stderr, r.stderr[-300:]
     assert (folder / "metrics.csv").read_text() == "seconds,env_steps\n1,100\n", "the old run's files are untouched"

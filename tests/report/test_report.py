@@ -214,6 +214,10 @@ def test_png_export(ddsrl, runs, tmp_path):
     os.symlink(out, link)
     r = subprocess.run([ddsrl, "report", runs["ppo1"], "-o", str(link)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and link.is_symlink(), "a link is written through, not replaced"
+    # A --png that cannot be a folder fails before the page is written.
+    r = subprocess.run([ddsrl, "report", runs["ppo1"], "-o", str(tmp_path / "none.html"), "--png", "/dev/null"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and "/dev/null" in r.stderr and not (tmp_path / "none.html").exists(), r.stderr[-300:]
     # Never over its own input.
     copy = tmp_path / "copy"
     shutil.copytree(runs["ppo1"], copy)
