@@ -69,9 +69,6 @@ void check_tree(const YAML::Node& root, const std::string& name) {
   }
 }
 
-// An override as error messages quote it: a hostile value can be a megabyte.
-std::string shown(const std::string& item) { return quoted(item); }
-
 }  // namespace
 
 ConfigNode::ConfigNode(std::shared_ptr<const std::string> file, YAML::Node node, std::string prefix,
@@ -138,9 +135,9 @@ ConfigNode ConfigNode::load_file(const std::string& path) {
 void ConfigNode::apply_overrides(const std::vector<std::string>& items) {
   for (const std::string& item : items) {
     const auto eq = item.find('=');
-    if (eq == std::string::npos || eq == 0) throw ConfigError("--set " + shown(item) + ": expected key=value");
+    if (eq == std::string::npos || eq == 0) throw ConfigError("--set " + quoted(item) + ": expected key=value");
     const std::string key = item.substr(0, eq);
-    const std::string name = "--set " + shown(key);
+    const std::string name = "--set " + quoted(key);
     // Every part of the dotted key is a name: "seed." or "a..b" is a typo, not "seed" or "a.b".
     std::vector<std::string> path;
     for (std::size_t from = 0;;) {
@@ -164,7 +161,7 @@ void ConfigNode::apply_overrides(const std::vector<std::string>& items) {
     try {
       if (flow) {
         const YAML::Node line = YAML::Load("v: " + text);
-        if (!line.IsMap() || line.size() != 1 || !line["v"]) throw ConfigError(name + ": not one value: " + shown(text));
+        if (!line.IsMap() || line.size() != 1 || !line["v"]) throw ConfigError(name + ": not one value: " + quoted(text));
         value = line["v"];
       } else {
         value = YAML::Load(text);
@@ -175,8 +172,8 @@ void ConfigNode::apply_overrides(const std::vector<std::string>& items) {
         alone = flow && (YAML::Load(text), true);
       } catch (const YAML::Exception&) {
       }
-      if (alone) throw ConfigError(name + ": text after the value in '" + shown(text) + "' (quote it if it is one string)");
-      throw ConfigError("--set " + shown(item) + ": " + e.msg);
+      if (alone) throw ConfigError(name + ": text after the value in '" + quoted(text) + "' (quote it if it is one string)");
+      throw ConfigError("--set " + quoted(item) + ": " + e.msg);
     }
     check_tree(value, name);
     YAML::Node at = node_;
@@ -185,7 +182,7 @@ void ConfigNode::apply_overrides(const std::vector<std::string>& items) {
       at.reset(at[path[i]]);
     }
     at[path.back()] = value;
-    overrides_->push_back({key, shown(item)});
+    overrides_->push_back({key, quoted(item)});
   }
 }
 
@@ -211,7 +208,7 @@ std::string ConfigNode::where(const std::string& key, const YAML::Node& at) cons
 }
 
 void ConfigNode::fail(const std::string& key, const YAML::Node& at, const std::string& why) const {
-  throw ConfigError(where(key, at) + ": " + shown(prefix_ + key) + ": " + why);
+  throw ConfigError(where(key, at) + ": " + quoted(prefix_ + key) + ": " + why);
 }
 
 bool ConfigNode::has(const std::string& key) const { return static_cast<bool>(node_[key]); }
@@ -320,7 +317,7 @@ void ConfigNode::expect_all_used() const {
     if (known_.count(key) != 0) continue;
     std::string valid;
     for (const std::string& k : known_) valid += (valid.empty() ? "" : ", ") + k;
-    throw ConfigError(where(key, kv.first) + ": " + shown(prefix_ + key) + ": unknown key (valid here: " + valid + ")");
+    throw ConfigError(where(key, kv.first) + ": " + quoted(prefix_ + key) + ": unknown key (valid here: " + valid + ")");
   }
   for (const ConfigNode& c : children_) c.expect_all_used();
 }

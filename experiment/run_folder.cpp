@@ -11,6 +11,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/quoted.hpp"
+
 namespace ddsrl::experiment {
 
 namespace fs = std::filesystem;
@@ -57,7 +59,7 @@ constexpr const char* kLockFile = ".lock";
 std::string lock_owner(int fd) {
   char buf[32] = {};
   const ssize_t n = pread(fd, buf, sizeof buf - 1, 0);
-  return n > 0 ? "process " + std::string(buf, static_cast<std::size_t>(n)) : "another process";
+  return n > 0 ? "process " + core::quoted(std::string(buf, static_cast<std::size_t>(n))) : "another process";
 }
 
 }  // namespace
@@ -73,28 +75,33 @@ std::string RunFolder::holder(const fs::path& dir) {
 
 void RunFolder::lock() {
   // Close-on-exec: the launcher's children must not hold the folder after it died.
-  lock_fd_ = ::open((dir_ / kLockFile).c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (lock_fd_ < 0) throw std::runtime_error(path(kLockFile) + ": cannot be opened: " + std::strerror(errno));
-  if (flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-    const std::string who = errno == EWOULDBLOCK ? lock_owner(lock_fd_) : std::string(std::strerror(errno));
-    ::close(lock_fd_);
-    lock_fd_ = -1;
+  lock_.fd = ::open((dir_ / kLockFile).c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_.fd < 0) throw std::runtime_error(path(kLockFile) + ": cannot be opened: " + std::strerror(errno));
+  if (flock(lock_.fd, LOCK_EX | LOCK_NB) != 0) {
+    const std::string who = errno == EWOULDBLOCK ? lock_owner(lock_.fd) : std::string(std::strerror(errno));
+    ::close(lock_.fd);
+    lock_.fd = -1;
     throw std::runtime_error(dir_.string() + ": in use by " + who + " (a launch or train running in it)");
   }
   // The pid, for a second process's message (best effort: the lock is what counts).
   const std::string pid = std::to_string(getpid());
   [[maybe_unused]] const bool named =
-      ftruncate(lock_fd_, 0) == 0 && pwrite(lock_fd_, pid.data(), pid.size(), 0) == static_cast<ssize_t>(pid.size());
+      ftruncate(lock_.fd, 0) == 0 && pwrite(lock_.fd, pid.data(), pid.size(), 0) == static_cast<ssize_t>(pid.size());
 }
 
-RunFolder::~RunFolder() {
-  if (lock_fd_ >= 0) ::close(lock_fd_);
+RunFolder::Lock::~Lock() {
+  if (fd >= 0) ::close(fd);
 }
 
-RunFolder::RunFolder(const fs::path& dir, const std::string& source_config, const std::string& resolved_yaml) {
+RunFolder::RunFolder(const fs::path& dir, const std::string& source_config, const std::string& resolved_yaml,
+                     Existing existing) {
   fs::create_directories(dir);
   dir_ = fs::canonical(dir);
   lock();
+  if (existing != Existing::kWriteOver && holds_a_run(dir_)) {
+    if (existing == Existing::kRefuse) throw std::runtime_error(dir.string() + " holds a run already");
+    clear(dir_);
+  }
   std::ofstream config(dir_ / "config.yaml");
   config << "# resolved from " << fs::absolute(source_config).string() << "\n" << resolved_yaml;
   if (!config) throw std::runtime_error(path("config.yaml") + ": cannot be written");

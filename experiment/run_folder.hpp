@@ -77,25 +77,26 @@ class Rates {
 // launch (--overwrite, --resume) or train cannot clear or write a live run's files.
 class RunFolder {
  public:
-  // Creates `dir` (and its parents), takes its lock, writes config.yaml (`resolved_yaml` under
-  // a comment naming `source_config`) and the CSV headers. Throws std::filesystem::
-  // filesystem_error or std::runtime_error (a live process holds the folder: naming it).
-  RunFolder(const std::filesystem::path& dir, const std::string& source_config, const std::string& resolved_yaml);
+  // What a new run does with a folder that holds a run's files already (holds_a_run): writes
+  // over them (train), refuses it, or clears them first (launch, without or with --overwrite).
+  // Decided with the lock taken, so that no other writer can start in between.
+  enum class Existing { kWriteOver, kRefuse, kClear };
+  // Creates `dir` (and its parents), takes its lock, deals with an existing run as `existing`
+  // says, writes config.yaml (`resolved_yaml` under a comment naming `source_config`) and the
+  // CSV headers. Throws std::filesystem::filesystem_error or std::runtime_error (a live process
+  // holds the folder: naming it; kRefuse and a run there).
+  RunFolder(const std::filesystem::path& dir, const std::string& source_config, const std::string& resolved_yaml,
+            Existing existing = Existing::kWriteOver);
   // An existing run folder, continued (`launch --resume`): its lock taken, config.yaml stays as
   // it is and the CSV files are appended to. Throws std::runtime_error when `dir` holds no run
   // or a live process holds it.
   static std::unique_ptr<RunFolder> reopen(const std::filesystem::path& dir);
-  ~RunFolder();
-  RunFolder(const RunFolder&) = delete;
-  RunFolder& operator=(const RunFolder&) = delete;
 
   // "" when no live process holds `dir`, else who does ("process 1234").
   static std::string holder(const std::filesystem::path& dir);
 
   // Whether `dir` holds (the files of) a run: a new run there must be asked for (--overwrite).
   static bool holds_a_run(const std::filesystem::path& dir);
-  // Removes a run's files from `dir` (what this class and the processes write, nothing else).
-  static void clear(const std::filesystem::path& dir);
 
   const std::filesystem::path& dir() const { return dir_; }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
@@ -111,10 +112,20 @@ class RunFolder {
  private:
   std::filesystem::path dir_;
   std::ofstream metrics_, evaluations_, learner_;
-  int lock_fd_ = -1;
+  // The folder's lock, a member of its own: closed (released) even when a constructor throws
+  // after taking it.
+  struct Lock {
+    int fd = -1;
+    Lock() = default;
+    Lock(const Lock&) = delete;
+    Lock& operator=(const Lock&) = delete;
+    ~Lock();
+  } lock_;
 
   RunFolder() = default;
   void lock();  // throws std::runtime_error naming the holder
+  // Removes a run's files from `dir` (what this class and the processes write, nothing else).
+  static void clear(const std::filesystem::path& dir);
 };
 
 // The last row of `dir`/metrics.csv by column name (empty when there is none): where a resumed

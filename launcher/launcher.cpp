@@ -173,19 +173,10 @@ class Launcher {
   }
 
   void create_folder() {
-    // A live run's folder is never cleared (RunFolder's lock; a dead or finished run's is).
-    if (const std::string who = RunFolder::holder(new_dir_); !who.empty()) {
-      throw core::ConfigError(new_dir_.string() + ": in use by " + who + " (a launch or train running in it): " +
-                              "--overwrite replaces only a run that ended");
-    }
-    // Checked again: another launch into the same folder may have started since start_new().
-    if (RunFolder::holds_a_run(new_dir_)) {
-      if (!o_.overwrite) {
-        throw core::ConfigError(new_dir_.string() + " holds a run already (another launch started in it meanwhile)");
-      }
-      RunFolder::clear(new_dir_);
-    }
-    folder_ = std::make_unique<RunFolder>(new_dir_, o_.config, c_.resolved_yaml);
+    // With its lock taken: a live run's folder is never cleared, and a run that started in it
+    // since start_new() looked is not written over.
+    folder_ = std::make_unique<RunFolder>(new_dir_, o_.config, c_.resolved_yaml,
+                                          o_.overwrite ? RunFolder::Existing::kClear : RunFolder::Existing::kRefuse);
     std::ofstream(folder_->path("run.json"))
         << json{{"run", fleet_.run}, {"domain", fleet_.domain}, {"qos", fleet_.qos}, {"security", fleet_.security},
                 {"source_config", fs::absolute(o_.config).string()}, {"log_level", o_.log_level}}

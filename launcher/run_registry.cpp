@@ -12,6 +12,7 @@
 #include <string_view>
 
 #include "core/dds/participant.hpp"
+#include "core/quoted.hpp"
 #include "launcher/shm_cleanup.hpp"
 
 namespace ddsrl::launcher {
@@ -119,9 +120,7 @@ RunRegistry::Cleaned RunRegistry::clean_dead_runs() const {
       cleaned.runs.push_back(run);
     } catch (const std::exception& error) {
       // Unreadable: written by something else, or torn. Leave files alone; drop the entry.
-      std::string why = error.what();
-      if (why.size() > 120) why = why.substr(0, 120) + "...";
-      cleaned.unreadable.push_back(e.path().filename().string() + ": " + why);
+      cleaned.unreadable.push_back(core::quoted(e.path().filename().string()) + ": " + core::quoted(error.what(), 120));
     }
     fs::remove(e.path(), ec);
   }

@@ -180,10 +180,12 @@ nlohmann::json write_report(const ReportOptions& o) {
     std::error_code ec;
     for (const char* name : kRunFiles) inputs.insert(fs::weakly_canonical(fs::path(dir) / name, ec));
   }
-  std::vector<std::string> outputs{o.out};
+  std::vector<std::string> png_paths;  // figure i's
   for (const Figure& f : figures) {
-    if (!o.png_dir.empty()) outputs.push_back((fs::path(o.png_dir) / (f.id + ".png")).string());
+    if (!o.png_dir.empty()) png_paths.push_back((fs::path(o.png_dir) / (f.id + ".png")).string());
   }
+  std::vector<std::string> outputs = png_paths;
+  outputs.push_back(o.out);
   for (const std::string& out : outputs) {
     std::error_code ec;  // /dev/stdout to a pipe has no canonical form: it is no input either
     if (const fs::path where = fs::weakly_canonical(out, ec); !ec && inputs.count(where)) {
@@ -200,10 +202,9 @@ nlohmann::json write_report(const ReportOptions& o) {
   write(o.out, html_page(o, runs, figures));
   nlohmann::json pngs = nlohmann::json::array();
   if (!o.png_dir.empty()) {
-    for (const Figure& f : figures) {
-      const std::string path = (fs::path(o.png_dir) / (f.id + ".png")).string();
-      write(path, encode_png(render(f, layout(f, o.width, o.height))));
-      pngs.push_back(path);
+    for (std::size_t i = 0; i < figures.size(); ++i) {
+      write(png_paths[i], encode_png(render(figures[i], layout(figures[i], o.width, o.height))));
+      pngs.push_back(png_paths[i]);
     }
   }
   nlohmann::json ids = nlohmann::json::array();

@@ -61,6 +61,12 @@ TEST(RunFolder, ALiveFolderIsHeldUntilItsWriterEnds) {
   }
   EXPECT_EQ(RunFolder::holder(dir), "") << "released with the RunFolder";
   EXPECT_NE(RunFolder::reopen(dir), nullptr) << "and then resumable";
+  // A new run in it: refused, or the old run's files cleared first (with the lock taken).
+  std::ofstream(dir / "summary.json") << "{}";
+  EXPECT_THROW(RunFolder(dir, "x.yaml", "env: CartPole-v1\n", RunFolder::Existing::kRefuse), std::runtime_error);
+  EXPECT_TRUE(std::filesystem::exists(dir / "summary.json")) << "a refused run removed nothing";
+  { RunFolder replaced(dir, "x.yaml", "env: CartPole-v1\n", RunFolder::Existing::kClear); }
+  EXPECT_FALSE(std::filesystem::exists(dir / "summary.json")) << "the old run's files are gone";
   std::filesystem::remove_all(dir);
 }
 
