@@ -30,6 +30,7 @@ struct TrainArgs {
   std::optional<std::uint64_t> seed;
   std::string out;
   std::string run_dir;
+  bool overwrite = false;
   bool json = false;
 };
 
@@ -41,7 +42,7 @@ int run_train(const TrainArgs& args) {
   core::log::set_source("train");
   const std::string run_dir =
       !args.run_dir.empty() ? args.run_dir : "runs/" + experiment::default_run_name(args.config);
-  const json summary = experiment::train(c, {args.out, args.json, run_dir});
+  const json summary = experiment::train(c, {args.out, args.json, run_dir, args.overwrite});
   if (args.json) {
     std::cout << summary.dump() << std::endl;
   } else {
@@ -178,6 +179,7 @@ void add_train_commands(CLI::App& app, int& exit_code) {
   train->add_option("--seed", train_args->seed, "override the config's seed");
   train->add_option("--out", train_args->out, "write the final policy to this file too");
   train->add_option("--run-dir", train_args->run_dir, "run folder, as ddsrl launch writes it (default: runs/RUN)");
+  train->add_flag("--overwrite", train_args->overwrite, "replace the run the run folder holds (otherwise refused)");
   train->add_flag("--json", train_args->json, "print one JSON summary object last");
   train->callback([train_args, &exit_code] { exit_code = run_train(*train_args); });
 

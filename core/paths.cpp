@@ -30,17 +30,27 @@ std::filesystem::path confined_path(const std::filesystem::path& base, const std
 std::string make_confined_folders(const std::filesystem::path& base, const std::filesystem::path& file) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  fs::create_directories(file.parent_path(), ec);
-  if (ec) return file.parent_path().string() + ": cannot be made (" + ec.message() + ")";
+  fs::create_directories(base, ec);
   const fs::path root = fs::canonical(base, ec);
   if (ec) return base.string() + ": " + ec.message();
-  const fs::path folder = fs::canonical(file.parent_path(), ec);
-  if (ec) return file.parent_path().string() + ": " + ec.message();
-  const auto [r, f] = std::mismatch(root.begin(), root.end(), folder.begin(), folder.end());
-  if (r != root.end()) {
-    return file.parent_path().string() + " resolves to " + folder.string() + ", outside " + root.string() +
-           " (a symbolic link under it)";
-  }
+  // Whether `p` (which exists) resolves inside the root.
+  const auto inside = [&root](const fs::path& p, std::string& why) {
+    std::error_code e;
+    const fs::path real = fs::canonical(p, e);
+    if (e) return why = p.string() + ": " + e.message(), false;
+    if (std::mismatch(root.begin(), root.end(), real.begin(), real.end()).first == root.end()) return true;
+    why = p.string() + " resolves to " + real.string() + ", outside " + root.string() + " (a symbolic link under it)";
+    return false;
+  };
+  // The deepest folder that exists is checked before anything is made under it: a link must
+  // not get even an empty folder made outside.
+  fs::path existing = file.parent_path();
+  while (!fs::exists(existing, ec) && existing.has_relative_path() && existing != base) existing = existing.parent_path();
+  std::string why;
+  if (!inside(existing, why)) return why;
+  fs::create_directories(file.parent_path(), ec);
+  if (ec) return file.parent_path().string() + ": cannot be made (" + ec.message() + ")";
+  if (!inside(file.parent_path(), why)) return why;  // a link planted meanwhile
   if (fs::is_symlink(fs::symlink_status(file, ec))) return file.string() + ": a symbolic link, not written through";
   return "";
 }

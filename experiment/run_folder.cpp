@@ -98,8 +98,8 @@ RunFolder::RunFolder(const fs::path& dir, const std::string& source_config, cons
   fs::create_directories(dir);
   dir_ = fs::canonical(dir);
   lock();
-  if (existing != Existing::kWriteOver && holds_a_run(dir_)) {
-    if (existing == Existing::kRefuse) throw std::runtime_error(dir.string() + " holds a run already");
+  if (holds_a_run(dir_)) {
+    if (existing == Existing::kRefuse) throw std::runtime_error(dir.string() + " holds a run already (--overwrite replaces it)");
     clear(dir_);
   }
   std::ofstream config(dir_ / "config.yaml");

@@ -77,16 +77,16 @@ class Rates {
 // launch (--overwrite, --resume) or train cannot clear or write a live run's files.
 class RunFolder {
  public:
-  // What a new run does with a folder that holds a run's files already (holds_a_run): writes
-  // over them (train), refuses it, or clears them first (launch, without or with --overwrite).
-  // Decided with the lock taken, so that no other writer can start in between.
-  enum class Existing { kWriteOver, kRefuse, kClear };
+  // What a new run does with a folder that holds a run's files already (holds_a_run): refuses
+  // it, or clears them first (launch and train, without or with --overwrite). Decided with the
+  // lock taken, so that no other writer can start in between.
+  enum class Existing { kRefuse, kClear };
   // Creates `dir` (and its parents), takes its lock, deals with an existing run as `existing`
   // says, writes config.yaml (`resolved_yaml` under a comment naming `source_config`) and the
   // CSV headers. Throws std::filesystem::filesystem_error or std::runtime_error (a live process
   // holds the folder: naming it; kRefuse and a run there).
   RunFolder(const std::filesystem::path& dir, const std::string& source_config, const std::string& resolved_yaml,
-            Existing existing = Existing::kWriteOver);
+            Existing existing);
   // An existing run folder, continued (`launch --resume`): its lock taken, config.yaml stays as
   // it is and the CSV files are appended to. Throws std::runtime_error when `dir` holds no run
   // or a live process holds it.

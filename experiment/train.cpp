@@ -39,7 +39,10 @@ class Trainer {
       : c_(c), act_(evaluation::deterministic_policy(model)), quiet_(o.quiet),
         next_eval_(c.eval_every > 0 ? std::max(c.eval_every, c.eval_after) : -1),
         progress_(static_cast<double>(c.stop_env_steps), c.stop_seconds) {
-    if (!o.run_dir.empty()) folder_ = std::make_unique<RunFolder>(o.run_dir, c.path, c.resolved_yaml);
+    if (!o.run_dir.empty()) {
+      folder_ = std::make_unique<RunFolder>(o.run_dir, c.path, c.resolved_yaml,
+                                            o.overwrite ? RunFolder::Existing::kClear : RunFolder::Existing::kRefuse);
+    }
   }
 
   RunFolder* folder() const { return folder_.get(); }

@@ -15,6 +15,7 @@ struct TrainOptions {
   std::string out;      // write the final policy here too (empty: nowhere)
   bool quiet = false;   // no progress line on stderr
   std::string run_dir;  // the run folder (experiment/run_folder.hpp), as `ddsrl launch` writes it; empty: none
+  bool overwrite = false;  // replace a run that run_dir holds already (otherwise: refused)
 };
 
 // Trains until the config's stopping rule: stop.env_steps, stop.seconds, or as soon as the

@@ -1,11 +1,11 @@
 #include "report/report.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <set>
 #include <span>
 #include <stdexcept>
 
@@ -174,11 +174,13 @@ nlohmann::json write_report(const ReportOptions& o) {
     out << bytes;
     if (!out) throw std::runtime_error(path + ": cannot be written");
   };
-  // Never over its own input (-o RUN/metrics.csv), checked before anything is written.
-  std::set<fs::path> inputs;
+  // Never over a run folder's own files (-o RUN/metrics.csv, RUN/config.yaml, a checkpoint),
+  // checked before anything is written: inside an input run folder an output may be new, or a
+  // report's own (.html, .png), nothing else.
+  std::vector<fs::path> run_dirs;
   for (const std::string& dir : o.runs) {
     std::error_code ec;
-    for (const char* name : kRunFiles) inputs.insert(fs::weakly_canonical(fs::path(dir) / name, ec));
+    run_dirs.push_back(fs::weakly_canonical(dir, ec));
   }
   std::vector<std::string> png_paths;  // figure i's
   for (const Figure& f : figures) {
@@ -187,9 +189,16 @@ nlohmann::json write_report(const ReportOptions& o) {
   std::vector<std::string> outputs = png_paths;
   outputs.push_back(o.out);
   for (const std::string& out : outputs) {
-    std::error_code ec;  // /dev/stdout to a pipe has no canonical form: it is no input either
-    if (const fs::path where = fs::weakly_canonical(out, ec); !ec && inputs.count(where)) {
-      throw std::runtime_error(out + ": is a file of a run folder this report reads; choose another output");
+    std::error_code ec;  // /dev/stdout to a pipe has no canonical form: it is in no run folder either
+    const fs::path where = fs::weakly_canonical(out, ec);
+    if (ec) continue;
+    const bool report_file = where.extension() == ".html" || where.extension() == ".png";
+    const bool run_file = std::find(std::begin(kRunFiles), std::end(kRunFiles), where.filename()) != std::end(kRunFiles);
+    for (const fs::path& dir : run_dirs) {
+      const bool in_run = std::mismatch(dir.begin(), dir.end(), where.begin(), where.end()).first == dir.end();
+      if (in_run && (run_file || (fs::exists(where, ec) && !report_file))) {
+        throw std::runtime_error(out + ": is a file of a run folder this report reads; choose another output");
+      }
     }
   }
   // The PNGs' folder made before the page is written: a --png that cannot be one (a file,

@@ -37,7 +37,9 @@ struct RunData {
 // Reads a run folder. Throws std::runtime_error (CsvError among them) naming the file: no
 // folder, no metrics.csv, a malformed CSV, JSON or YAML file.
 RunData load_run(const std::string& dir);
-// The files of a run folder load_run() reads: what a report must never write over.
-inline constexpr const char* kRunFiles[] = {"metrics.csv", "evaluations.csv", "learner_metrics.csv", "summary.json"};
+// The files of a run folder load_run() reads, and the others a run writes: what a report must
+// never write over, present or not.
+inline constexpr const char* kRunFiles[] = {"metrics.csv", "evaluations.csv", "learner_metrics.csv", "summary.json",
+                                            "config.yaml", "run.json",        "status.json",         "policy.bin"};
 
 }  // namespace ddsrl::report

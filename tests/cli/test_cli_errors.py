@@ -183,6 +183,15 @@ def test_train_writes_the_run_folder_of_launch(run, tmp_path, configs):
         assert line.startswith("[20") and "] [train] [" in line, f"a log line with time, role and level: {line!r}"
     evaluations = (folder / "evaluations.csv").read_text().splitlines()
     assert len(evaluations) >= 2, "the final evaluation is in evaluations.csv"
+    # A second train into it is refused, as a launch is, unless --overwrite replaces the run.
+    again = ["--log-level", "warning", "train", "cartpole_ppo", "--set", "stop.env_steps=2048", "--set",
+             "eval.episodes=2", "--run-dir", str(folder)]
+    before = (folder / "metrics.csv").read_text()
+    r = run(again)
+    assert r.returncode == 1 and "holds a run already (--overwrite replaces it)" in r.stderr, r.stderr[-300:]
+    assert (folder / "metrics.csv").read_text() == before, "the old run's files are untouched"
+    r = run([*again, "--overwrite"])
+    assert r.returncode == 0 and not (folder / "train.log").read_text().count("CartPole-v1 ppo, seed 1") > 1, r.stderr
 
 
 def test_presets_by_name_and_config_errors(run, tmp_path):

@@ -54,7 +54,8 @@ TEST(Paths, ALinkUnderTheFolderDoesNotCarryAWriteOutsideIt) {
   EXPECT_NE(refused.find("outside " + fs::canonical(base).string()), std::string::npos) << refused;
   fs::create_symlink(f.dir / "outside" / "target", base / "a" / "file");
   EXPECT_NE(make_confined_folders(base, base / "a" / "file").find("a symbolic link"), std::string::npos);
-  EXPECT_TRUE(fs::is_empty(f.dir / "outside")) << "nothing was made outside";
+  EXPECT_NE(make_confined_folders(base, base / "lnk" / "x" / "y" / "ck").find("outside"), std::string::npos);
+  EXPECT_TRUE(fs::is_empty(f.dir / "outside")) << "nothing was made outside, not even a folder";
 }
 
 TEST(Quoted, ControlCharactersAndLengthAreTamed) {

@@ -26,7 +26,7 @@ std::string slurp(const std::filesystem::path& p) {
 TEST(RunFolder, WritesFixedColumnsEmptyCellsForUnknownAndLongFormLearnerMetrics) {
   const auto dir = std::filesystem::temp_directory_path() / ("run_folder_test_" + std::to_string(getpid()));
   {
-    RunFolder f(dir, "x.yaml", "env: CartPole-v1\n");
+    RunFolder f(dir, "x.yaml", "env: CartPole-v1\n", RunFolder::Existing::kRefuse);
     MetricsRow row;
     row.seconds = 1.5;
     row.env_steps = 12345678901.0;
@@ -48,10 +48,10 @@ TEST(RunFolder, ALiveFolderIsHeldUntilItsWriterEnds) {
   std::filesystem::remove_all(dir);
   EXPECT_EQ(RunFolder::holder(dir), "") << "no folder: nobody holds it";
   {
-    RunFolder first(dir, "x.yaml", "env: CartPole-v1\n");
+    RunFolder first(dir, "x.yaml", "env: CartPole-v1\n", RunFolder::Existing::kRefuse);
     EXPECT_EQ(RunFolder::holder(dir), "process " + std::to_string(getpid()));
     try {
-      RunFolder second(dir, "x.yaml", "env: CartPole-v1\n");
+      RunFolder second(dir, "x.yaml", "env: CartPole-v1\n", RunFolder::Existing::kClear);
       ADD_FAILURE() << "a second writer of a live folder";
     } catch (const std::runtime_error& e) {
       EXPECT_NE(std::string(e.what()).find("in use by process " + std::to_string(getpid())), std::string::npos) << e.what();

@@ -222,10 +222,16 @@ def test_png_export(ddsrl, runs, tmp_path):
     copy = tmp_path / "copy"
     shutil.copytree(runs["ppo1"], copy)
     before = (copy / "metrics.csv").read_bytes()
-    for name in ("metrics.csv", "summary.json"):
+    (copy / "checkpoints").mkdir(exist_ok=True)
+    (copy / "checkpoints" / "ck").write_bytes(b"policy")
+    for name in ("metrics.csv", "summary.json", "config.yaml", "checkpoints/ck"):
         r = subprocess.run([ddsrl, "report", str(copy), "-o", str(copy / name)], capture_output=True, text=True, timeout=60)
         assert r.returncode == 1 and "a file of a run folder this report reads" in r.stderr, (name, r.stderr[-300:])
     assert (copy / "metrics.csv").read_bytes() == before
+    assert (copy / "checkpoints" / "ck").read_bytes() == b"policy"
+    r = subprocess.run([ddsrl, "report", str(copy), "-o", str(copy / "report.html"), "--png", str(copy / "figures")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, f"a report's own files may go inside the run folder: {r.stderr[-300:]}"
 
 
 def test_seeds_median_and_range(ddsrl, runs, tmp_path):
