@@ -8,19 +8,26 @@
 
 namespace ddsrl::envs {
 
+std::string shown(std::string text) {
+  const std::size_t size = text.size();
+  if (size > 64) text.resize(64);
+  for (char& c : text) c = static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? '?' : c;
+  return size > 64 ? text + "... (" + std::to_string(size) + " bytes)" : text;
+}
+
 EnvOptions::EnvOptions(std::string context, std::map<std::string, std::string> values)
-    : context_(std::move(context)), values_(std::move(values)) {}
+    : context_(shown(std::move(context))), values_(std::move(values)) {}
 
 EnvOptions EnvOptions::parse(std::string context, const std::vector<std::string>& items) {
   std::map<std::string, std::string> values;
   for (const std::string& item : items) {
     const auto eq = item.find('=');
     if (eq == std::string::npos || eq == 0) {
-      throw EnvError(context + ": option '" + item + "' is not of the form key=value");
+      throw EnvError(shown(context) + ": option '" + shown(item) + "' is not of the form key=value");
     }
     const std::string key = item.substr(0, eq);
     if (!values.emplace(key, item.substr(eq + 1)).second) {
-      throw EnvError(context + ": option '" + key + "' is given twice");
+      throw EnvError(shown(context) + ": option '" + shown(key) + "' is given twice");
     }
   }
   return EnvOptions(std::move(context), std::move(values));
@@ -34,7 +41,7 @@ const std::string* EnvOptions::find(const std::string& key) {
 
 void EnvOptions::fail(const std::string& key, const std::string& value,
                       const std::string& why) const {
-  throw EnvError(context_ + ": option " + key + "=" + value + ": " + why);
+  throw EnvError(context_ + ": option " + shown(key) + "=" + shown(value) + ": " + why);
 }
 
 double EnvOptions::number(const std::string& key, double fallback, double min, double max) {
@@ -90,7 +97,7 @@ void EnvOptions::expect_all_used() const {
     if (known_.count(key) != 0) continue;
     std::string valid;
     for (const std::string& k : known_) valid += valid.empty() ? k : ", " + k;
-    throw EnvError(context_ + ": unknown option '" + key + "'" +
+    throw EnvError(context_ + ": unknown option '" + shown(key) + "'" +
                    (valid.empty() ? std::string(" (it takes no options)")
                                   : " (valid: " + valid + ")"));
   }

@@ -14,10 +14,15 @@
 
 namespace ddsrl::envs {
 
+// Outside text (an id, an option's key or value) as envs' messages show it: control characters
+// as '?', cut after 64 bytes with its size; core::quoted's rule, which envs (depending on nothing
+// of ours) cannot call.
+std::string shown(std::string text);
+
 class EnvOptions {
  public:
   EnvOptions() = default;
-  // `context` prefixes every error ("ReactionDiffusion-v0").
+  // `context` prefixes every error ("ReactionDiffusion-v0"); shown() is applied to it.
   EnvOptions(std::string context, std::map<std::string, std::string> values);
   // Parses "key=value" items; throws EnvError on an item without '=' or a repeated key.
   static EnvOptions parse(std::string context, const std::vector<std::string>& items);

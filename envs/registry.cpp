@@ -100,7 +100,7 @@ const Entry& find(const std::string& id) {
   }
   std::string valid;
   for (const Entry& e : entries()) valid += (valid.empty() ? "" : ", ") + e.info.id;
-  throw EnvError("unknown environment '" + id + "' (valid: " + valid + ")");
+  throw EnvError("unknown environment '" + shown(id) + "' (valid: " + valid + ")");
 }
 
 }  // namespace

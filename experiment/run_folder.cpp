@@ -42,13 +42,23 @@ void open_csv(std::ofstream& f, const fs::path& path, const char* header) {
 }  // namespace
 
 double Rates::rate(const std::string& name, double count, double seconds) {
+  const auto per_second = [&](const Sample& from) { return (count - from.count) / (seconds - from.seconds); };
   auto it = last_.find(name);
-  double r = NAN;
-  if (it != last_.end() && seconds > it->second.second) {
-    r = (count - it->second.first) / (seconds - it->second.second);
+  if (it == last_.end()) {
+    last_[name].latest = {count, seconds};
+    return NAN;
   }
-  last_[name] = {count, seconds};
-  return r;
+  Anchors& a = it->second;
+  const double since_latest = seconds - a.latest.seconds;
+  if (since_latest > 0 && since_latest >= min_seconds_) {
+    const double r = per_second(a.latest);
+    a.before = a.latest;
+    a.has_before = true;
+    a.latest = {count, seconds};
+    return r;
+  }
+  // Too soon after the latest kept call: measured from the one before it, which is far enough.
+  return a.has_before && seconds > a.before.seconds ? per_second(a.before) : NAN;
 }
 
 namespace {

@@ -63,13 +63,25 @@ struct EvaluationRow {
 };
 
 // Rates of cumulative counts: rate("env_steps", 12000, 3.0) is the count's change per second
-// since its previous call (NaN on the first, or when no time passed).
+// since the latest earlier call at least `min_seconds` before (NaN when there is none). A fleet's
+// counts arrive in bursts (a Status a second per process), so the launcher measures over half a
+// second at least: its last row, taken just after a regular one, would otherwise divide a burst
+// by a few milliseconds. One process's counts (train) are exact at any interval.
 class Rates {
  public:
+  explicit Rates(double min_seconds = 0) : min_seconds_(min_seconds) {}
   double rate(const std::string& name, double count, double seconds);
 
  private:
-  std::map<std::string, std::pair<double, double>> last_;  // name -> (count, seconds)
+  struct Sample {
+    double count = 0, seconds = 0;
+  };
+  struct Anchors {
+    Sample latest, before;  // calls kept: each at least min_seconds_ after the one before it
+    bool has_before = false;
+  };
+  double min_seconds_;
+  std::map<std::string, Anchors> last_;
 };
 
 // A run folder is held by the process that writes it (a launch or a train) for as long as it

@@ -229,6 +229,7 @@ class Launcher {
     const auto value = [&](const char* name) { return last.count(name) ? last.at(name) : 0.0; };
     fleet_status_.continue_from(static_cast<std::uint64_t>(value("env_steps")), static_cast<std::uint64_t>(value("episodes")));
     resumed_seconds_ = value("seconds");
+    resumed_steps_ = fleet_status_.env_steps();
     min_version_ = static_cast<std::uint64_t>(value("policy_version")) + 1;
     // Incarnations past the last run's: the processes' Status of both can never be mixed.
     first_incarnation_ = static_cast<std::uint32_t>(std::time(nullptr) % 1000000) * 1000;
@@ -344,7 +345,8 @@ class Launcher {
     stopped_by_ = cause;
     stop_reason_ = "stopped";
     stopped_how_ = (who.empty() ? "" : who + " stopped by ") + cause.describe();
-    log::warn() << "stopped from outside: " << stopped_how_;
+    // The run's end warns with the reason (a summary line); this is when it came.
+    log::info() << "stopping the fleet: " << stopped_how_;
   }
 
   // A replay or learner that exited 0 stopped on request (the node loop ends on nothing else);
@@ -541,9 +543,18 @@ class Launcher {
     return r;
   }
 
+  // The run's clock: seconds since its processes were ready, a resumed run's before it included
+  // (so metrics.csv's seconds never go back).
+  double run_seconds() const { return resumed_seconds_ + since(start_); }
+  // This launch's env steps per second of its wall time (a resumed run's earlier steps are not
+  // this launch's).
+  double steps_per_second(std::uint64_t steps) const {
+    return wall_ > 0 ? static_cast<double>(steps - std::min(steps, resumed_steps_)) / wall_ : 0.0;
+  }
+
   // Once a second: a row of metrics.csv and learner_metrics.csv, status.json, the progress line.
   void report(bool final_line = false) {
-    const double t = since(start_);
+    const double t = run_seconds();
     experiment::MetricsRow row = fleet_row(fleet_status_, rates_, t);
     row.policy_version = static_cast<double>(version());
     row.eval_mean = eval_mean();
@@ -632,7 +643,7 @@ class Launcher {
     judged_ = std::move(e);
     judged_steps_ = evaluated_at_;
     ++evaluations_;
-    folder_->append_evaluation({since(start_), static_cast<double>(evaluated_at_), static_cast<double>(judged_->tag),
+    folder_->append_evaluation({run_seconds(), static_cast<double>(evaluated_at_), static_cast<double>(judged_->tag),
                                 eval_.mean, eval_.std, static_cast<double>(eval_.episodes)});
     log::info() << "evaluation of version " << judged_->tag << " (at " << evaluated_at_ << " env steps): " << eval_.mean
                 << " ± " << eval_.std << " over " << eval_.episodes << " episodes";
@@ -700,7 +711,7 @@ class Launcher {
         stop_rule_->evaluation_started(steps);
         start_evaluation();
       }
-      const std::string spent = stop_rule_->budget_spent(steps, since(start_));
+      const std::string spent = stop_rule_->budget_spent(steps, run_seconds());
       if (!spent.empty()) {
         stop_reason_ = spent;
         break;
@@ -799,7 +810,7 @@ class Launcher {
                           {"evaluated_env_steps", judged_ ? json(judged_steps_) : json()},
                           {"wall_seconds", wall_},
                           {"launch_seconds", since(launched_)},
-                          {"steps_per_second", wall_ > 0 ? steps / wall_ : 0.0},
+                          {"steps_per_second", steps_per_second(steps)},
                           {"episodes", fleet_status_.episodes()},
                           {"policy_version", version()},
                           {"actor_restarts", supervisor_->restarts("actor")},
@@ -812,6 +823,7 @@ class Launcher {
                           {"transitions_lost", fleet_status_.transitions_lost()},
                           {"replay_recovery", fleet_status_.replay_recovery_json()},
                           {"resumed", !o_.resume.empty()},
+                          {"resumed_env_steps", resumed_steps_},  // the steps of the run before this launch
                           {"seed", c_.seed},
                           {"updates", fleet_status_.counter(fleet_status_.lead_learner(), "updates")},
                           {"stop_reason", failure_.empty() ? stop_reason_ : "failed"},
@@ -837,9 +849,11 @@ class Launcher {
     } else {
       char evaluation[64] = "not evaluated";
       if (judged_) std::snprintf(evaluation, sizeof evaluation, "evaluation %.1f", eval_.mean);
-      std::printf("%s %s with %d actors: %llu env steps in %.1f s (%.0f steps/s), %s; %s; run folder %s\n",
+      char resumed[64] = "";
+      if (resumed_steps_ > 0) std::snprintf(resumed, sizeof resumed, " (resumed at %llu)", static_cast<unsigned long long>(resumed_steps_));
+      std::printf("%s %s with %d actors: %llu env steps%s in %.1f s (%.0f steps/s), %s; %s; run folder %s\n",
                   c_.env_id.c_str(), c_.algorithm_name.c_str(), c_.fleet.actors,
-                  static_cast<unsigned long long>(steps), wall_, wall_ > 0 ? steps / wall_ : 0.0, evaluation,
+                  static_cast<unsigned long long>(steps), resumed, wall_, steps_per_second(steps), evaluation,
                   reason.empty() ? stop_reason_.c_str() : reason.c_str(), folder_->dir().c_str());
     }
   }
@@ -899,11 +913,14 @@ class Launcher {
   Clock::time_point launched_ = Clock::now(), start_ = Clock::now(), next_shm_check_{};
   std::string stop_reason_ = "env_steps", failure_;
   std::unique_ptr<experiment::ProgressLine> progress_;
-  experiment::Rates rates_;
+  experiment::Rates rates_{0.5};  // the fleet's counts come in bursts (experiment::Rates)
   int evaluations_ = 0, stalls_ = 0;
   RunRegistry registry_;
   bool registered_ = false;
+  // Where a resumed run continues from: its clock (metrics.csv's seconds, the seconds budget)
+  // and the steps this launch did not take (its steps/s).
   double resumed_seconds_ = 0;
+  std::uint64_t resumed_steps_ = 0;
   std::uint64_t min_version_ = 0;
   std::uint32_t first_incarnation_ = 0;
   std::map<std::string, Clock::time_point> died_at_;                // replay/learner/actor keys, while down

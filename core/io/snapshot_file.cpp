@@ -196,7 +196,11 @@ SnapshotFile SnapshotFile::parse(std::vector<std::uint8_t> bytes, std::string fi
     throw error("trailer", "counts " + std::to_string(count) + " sections, the file has " +
                                std::to_string(f.sections_.size()));
   }
-  t.expect_end("the trailer");
+  if (!t.at_end()) {  // in the file's bytes: a Reader counts from its section's start
+    const std::size_t end = at + t.offset();
+    throw error("trailer", std::to_string(all.size() - end) + " bytes after the trailer, which ends the file at byte " +
+                               std::to_string(end) + " (the file has " + std::to_string(all.size()) + ")");
+  }
   if (length != all.size()) {
     throw error("trailer", "says the file has " + std::to_string(length) + " bytes, it has " + std::to_string(all.size()));
   }

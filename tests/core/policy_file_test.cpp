@@ -206,8 +206,11 @@ TEST(PolicyFile, TrailingJunkIsRefused) {
   // Junk after the file's trailer.
   std::vector<std::uint8_t> after = encode_policy_file({{"env", "x"}}, q);
   after.insert(after.end(), {1, 2, 3});
-  EXPECT_NE(message_of([&] { decode_policy_file(after, "after.bin"); }).find("3 trailing bytes after the trailer"),
-            std::string::npos);
+  const std::string tail = message_of([&] { decode_policy_file(after, "after.bin"); });
+  // Positions in the file's bytes, not the trailer's: where its own end is, and its size.
+  const std::string sizes = "ends the file at byte " + std::to_string(after.size() - 3) + " (the file has " +
+                            std::to_string(after.size()) + ")";
+  EXPECT_NE(tail.find("3 bytes after the trailer, which " + sizes), std::string::npos) << tail;
 }
 
 TEST(PolicyFile, OtherHostileContent) {

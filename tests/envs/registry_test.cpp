@@ -35,6 +35,25 @@ TEST(Registry, UnknownIdListsTheValidOnes) {
   EXPECT_NE(message.find("ReactionDiffusion-v0"), std::string::npos) << message;
 }
 
+TEST(Registry, OutsideTextInMessagesIsCutAndHarmless) {
+  // A 100 KB id, key or value (a --set from a script gone wrong) is not echoed whole, and a
+  // terminal escape in one is not sent to the terminal.
+  const std::string big(100000, 'x');
+  for (const std::string& m : {error_of([&] { make_env(big); }),
+                               error_of([&] { make_env("Pendulum-v1", EnvOptions::parse("", {"g=" + big})); }),
+                               error_of([&] { make_env("Pendulum-v1", EnvOptions::parse("", {big + "=1"})); }),
+                               error_of([&] { EnvOptions::parse(big, {"a=1", "a=2"}); })}) {
+    EXPECT_LT(m.size(), 400u) << m.substr(0, 400);
+    EXPECT_NE(m.find("... (100000 bytes)"), std::string::npos) << m;
+  }
+  const std::string m = error_of([] { make_env("Pendulum-v1", EnvOptions::parse("", {"g=\x1b[2J"})); });
+  EXPECT_NE(m.find("g=?[2J"), std::string::npos) << m;
+  EXPECT_EQ(m.find('\x1b'), std::string::npos) << m;
+  EXPECT_NE(error_of([] { make_env("Pendulum-v1", EnvOptions::parse("", {"g=-1"})); }).find("g=-1: out of range"),
+            std::string::npos)
+      << "short values are shown as they are";
+}
+
 TEST(Registry, OptionErrorsNameTheEnvironmentKeyAndValue) {
   std::string m = error_of([] { make_env("ReactionDiffusion-v0", EnvOptions::parse("", {"n=abc"})); });
   EXPECT_NE(m.find("ReactionDiffusion-v0"), std::string::npos) << m;

@@ -70,11 +70,22 @@ TEST(RunFolder, ALiveFolderIsHeldUntilItsWriterEnds) {
   std::filesystem::remove_all(dir);
 }
 
-TEST(Rates, ChangePerSecondSinceTheLastCall) {
+TEST(Rates, ChangePerSecondSinceTheLatestEarlierCall) {
   Rates r;
   EXPECT_TRUE(std::isnan(r.rate("a", 10, 1)));
   EXPECT_DOUBLE_EQ(r.rate("a", 30, 3), 10);
-  EXPECT_TRUE(std::isnan(r.rate("a", 40, 3))) << "no time passed";
+  EXPECT_DOUBLE_EQ(r.rate("a", 40, 3), 15) << "no time passed since the call at 3 s: measured from the one at 1 s";
+  EXPECT_TRUE(std::isnan(Rates().rate("b", 1, 1)));
+}
+
+TEST(Rates, AFleetsRateIsMeasuredOverHalfASecondAtLeast) {
+  Rates r(0.5);
+  EXPECT_TRUE(std::isnan(r.rate("a", 0, 1)));
+  EXPECT_TRUE(std::isnan(r.rate("a", 100, 1.01))) << "nothing half a second back yet";
+  EXPECT_DOUBLE_EQ(r.rate("a", 1000, 2), 1000);
+  // The last row just after a regular one: a burst of 3000 over 10 ms is not 300,000/s.
+  EXPECT_DOUBLE_EQ(r.rate("a", 4000, 2.01), 4000 / 1.01) << "measured from the call at 1 s";
+  EXPECT_DOUBLE_EQ(r.rate("a", 5000, 3), 4000.0) << "measured from the call at 2 s, the latest kept";
 }
 
 TEST(ProgressLine, FractionEtaAndWidth) {

@@ -122,6 +122,15 @@ def test_resume(launch, fleet, ddsrl, wait_for):
     assert r.summary["env_steps"] > steps_before, f"env steps continued from {steps_before}: {r.summary['env_steps']}"
     later = [int(float(x["env_steps"])) for x in r.metrics()[len(rows):] if x.get("env_steps")]
     assert later and min(later) >= steps_before, f"metrics.csv continues from {steps_before}: {later[:5]}"
+    # The run's clock continues too (report plots metrics.csv against seconds), and steps/s is
+    # this launch's: its own steps over its own time.
+    seconds_before = float(rows[-1]["seconds"])
+    later_seconds = [float(x["seconds"]) for x in r.metrics()[len(rows):] if x.get("seconds")]
+    assert later_seconds[0] >= seconds_before and later_seconds == sorted(later_seconds), \
+        f"metrics.csv's seconds continue from {seconds_before}: {later_seconds[:5]}"
+    assert r.summary["resumed_env_steps"] == int(float(rows[-1]["env_steps"])), r.summary
+    own = (r.summary["env_steps"] - r.summary["resumed_env_steps"]) / r.summary["wall_seconds"]
+    assert r.summary["steps_per_second"] == pytest.approx(own, rel=1e-6), r.summary
     assert r.summary["policy_version"] > version_before, (version_before, r.summary["policy_version"])
     line = restored_lines(f.dir)
     assert line and "running as epoch 1" in line[-1], f"the learner restored its snapshot: {line}"
