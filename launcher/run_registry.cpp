@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <cctype>
+#include <cmath>
+#include <limits>
 
 #include <filesystem>
 #include <fstream>
@@ -87,42 +89,89 @@ void RunRegistry::forget(const std::string& run) const {
   fs::remove(fs::path(folder_) / (run + ".json"), ec);
 }
 
+namespace {
+
+// When the process that started `start_ticks` after boot started, in seconds since the epoch
+// (NaN when /proc/stat has no boot time).
+double started_at(long long start_ticks) {
+  std::ifstream stat("/proc/stat");
+  for (std::string key; stat >> key;) {
+    if (key == "btime") {
+      double boot = 0;
+      if (!(stat >> boot)) break;
+      return boot + static_cast<double>(start_ticks) / static_cast<double>(sysconf(_SC_CLK_TCK));
+    }
+    stat.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+  }
+  return NAN;
+}
+
+// A dead run's entry, every field read (an entry found unreadable removes nothing).
+struct DeadRun {
+  fs::path entry;
+  std::string run, scratch;
+  std::set<std::string> files;
+  int domain = 0;
+  long long start = -1;
+};
+
+}  // namespace
+
 RunRegistry::Cleaned RunRegistry::clean_dead_runs() const {
   Cleaned cleaned;
+  std::vector<DeadRun> dead;
+  std::set<std::string> named;  // by any readable entry, alive or dead
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(folder_, ec)) {
     if (e.path().extension() != ".json") continue;
-    json entry;
     try {
       // Not opened unless a plain file: a FIFO planted here would block the read for good.
       std::error_code type_ec;
       if (!fs::is_regular_file(fs::symlink_status(e.path(), type_ec))) throw std::runtime_error("not a regular file");
       std::ifstream in(e.path());
-      entry = json::parse(in);
+      const json entry = json::parse(in);
+      DeadRun r;
+      r.entry = e.path();
       const pid_t pid = entry.at("launcher_pid").get<pid_t>();
-      const long long start = entry.at("launcher_start").get<long long>();
-      if (start >= 0 && process_start_time(pid) == start) continue;  // alive
-      // Every field read before anything is removed: an entry found unreadable removed nothing.
-      const auto files = entry.at("files").get<std::set<std::string>>();
+      r.start = entry.at("launcher_start").get<long long>();
+      if (r.start >= 0 && process_start_time(pid) == r.start) {  // alive: its files are its own
+        if (const auto files = entry.find("files"); files != entry.end() && files->is_array()) {
+          for (const json& f : *files) {
+            if (f.is_string()) named.insert(f.get<std::string>());
+          }
+        }
+        continue;
+      }
+      r.files = entry.at("files").get<std::set<std::string>>();
+      named.insert(r.files.begin(), r.files.end());
       const json& d = entry.at("domain");
       if (!d.is_number_integer() || d.get<long long>() < 0 || d.get<long long>() > core::dds::kMaxDomain) {
         throw std::runtime_error("domain " + d.dump() + " is not one of 0.." + std::to_string(core::dds::kMaxDomain));
       }
-      const int domain = d.get<int>();
-      const std::string scratch = entry.value("scratch", std::string());
-      const std::string run = entry.at("run").get<std::string>();
-      cleaned.files += remove_abandoned_fastdds_files(files, domain);
-      if (is_scratch_folder(scratch)) {
-        std::error_code failed;
-        fs::remove_all(scratch, failed);
-        if (!failed) ++cleaned.scratch_folders;
-      }
-      cleaned.runs.push_back(run);
+      r.domain = d.get<int>();
+      r.scratch = entry.value("scratch", std::string());
+      r.run = entry.at("run").get<std::string>();
+      dead.push_back(std::move(r));
     } catch (const std::exception& error) {
       // Unreadable: written by something else, or torn. Leave files alone; drop the entry.
       cleaned.unreadable.push_back(core::quoted(e.path().filename().string()) + ": " + core::quoted(error.what(), 120));
+      fs::remove(e.path(), ec);
     }
-    fs::remove(e.path(), ec);
+  }
+  for (const DeadRun& r : dead) {
+    cleaned.files += remove_abandoned_fastdds_files(r.files, r.domain);
+    // What its processes made in their last second, never seen (shm_cleanup.hpp): since the
+    // launcher started (a second early: /proc/stat's boot time is whole seconds).
+    if (const double since = started_at(r.start); r.start >= 0 && !std::isnan(since)) {
+      cleaned.files += remove_unnamed_dead_segments(since - 1.0, named);
+    }
+    if (is_scratch_folder(r.scratch)) {
+      std::error_code failed;
+      fs::remove_all(r.scratch, failed);
+      if (!failed) ++cleaned.scratch_folders;
+    }
+    cleaned.runs.push_back(r.run);
+    fs::remove(r.entry, ec);
   }
   return cleaned;
 }

@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -62,6 +63,39 @@ std::set<std::string> shm_files_locked_by(const std::set<pid_t>& pids) {
   return names;
 }
 
+bool remove_if_unused(const std::string& name) {
+  // O_NONBLOCK: another's lease on it would otherwise block this open until broken.
+  const int fd = ::open((kShm / name).c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOFOLLOW);
+  if (fd < 0) return false;
+  bool removed = false;
+  if (fcntl(fd, F_SETLEASE, F_WRLCK) == 0) {  // nobody else has it open or mapped, until released
+    removed = ::unlink((kShm / name).c_str()) == 0;
+    fcntl(fd, F_SETLEASE, F_UNLCK);
+  }
+  ::close(fd);
+  return removed;
+}
+
+int remove_unnamed_dead_segments(double since, const std::set<std::string>& named) {
+  const double young = static_cast<double>(std::time(nullptr)) - 2.0;
+  int removed = 0;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(kShm, ec)) {
+    const std::string lock = e.path().filename().string();
+    if (!starts_with(lock, "fastrtps_") || starts_with(lock, "fastrtps_port") || !ends_with(lock, "_el") ||
+        named.count(lock)) {
+      continue;
+    }
+    struct stat st {};
+    if (lstat(e.path().c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
+    const double made = static_cast<double>(st.st_mtim.tv_sec) + st.st_mtim.tv_nsec * 1e-9;
+    if (made < since || made > young || !lock_is_free(e.path())) continue;
+    const std::string segment = lock.substr(0, lock.size() - 3);
+    removed += remove(segment) + remove(lock) + remove("sem." + segment + "_mutex");
+  }
+  return removed;
+}
+
 int remove_abandoned_fastdds_files(const std::set<std::string>& seen_locked, int domain) {
   int removed = 0;
   for (const std::string& lock : seen_locked) {
@@ -72,7 +106,15 @@ int remove_abandoned_fastdds_files(const std::set<std::string>& seen_locked, int
       continue;
     }
     const std::string segment = lock.substr(0, lock.size() - 3);
-    removed += remove(segment) + remove(lock) + remove("sem." + segment + "_mutex");
+    // A listener's port may still be mapped by its senders (shm_cleanup.hpp); a participant's
+    // segment only by readers of what its dead owner wrote, which a new one never shares.
+    if (starts_with(segment, "fastrtps_port")) {
+      if (!remove_if_unused(segment)) continue;
+      removed += 1;
+    } else {
+      removed += remove(segment);
+    }
+    removed += remove(lock) + remove("sem." + segment + "_mutex");
   }
   const int first = 7400 + 250 * domain, last = first + 249;
   std::error_code ec;
@@ -85,8 +127,11 @@ int remove_abandoned_fastdds_files(const std::set<std::string>& seen_locked, int
     } catch (const std::exception&) {
       continue;
     }
-    if (port < first || port > last || held(kShm / (name + "_el")) || held(kShm / (name + "_sl"))) continue;
-    removed += remove(name) + remove(name + "_el") + remove(name + "_sl") + remove("sem." + name + "_mutex");
+    if (port < first || port > last || held(kShm / (name + "_el")) || held(kShm / (name + "_sl")) ||
+        !remove_if_unused(name)) {
+      continue;
+    }
+    removed += 1 + remove(name + "_el") + remove(name + "_sl") + remove("sem." + name + "_mutex");
   }
   return removed;
 }

@@ -115,6 +115,13 @@ if(NOT _pytest_status EQUAL 0)
                       "Install the Debian packages python3-pytest python3-pytest-timeout (deploy/setup.sh does).")
 endif()
 
+# DDS domains of the tests: every entry runs on its own, so that entries can run in parallel
+# (a shared domain shares the participants' port numbers and their shared-memory port files).
+#   20-99    the C++ tests that make participants, each binary a block of its own, the domain
+#            picked from the process id (replay_requests 20-29, malformed_experience 30-39,
+#            sharded_learner 40-49, learner_group 50-59, gradient_sync 60-69, dds 70-99)
+#   100-231  the pytest entries below, one each (checked here); 120-149 unused but for a few,
+#            where a pytest run by hand picks its domain; replay_learners_test 207-212
 # ddsrl_pytest(NAME FILE ID TIMEOUT [DOMAIN d]): the pytest test FILE::ID (FILE relative to
 # tests/; ID empty for every test of the file) as ctest entry NAME, against the built ddsrl, on
 # DDS domain d (distinct per entry, so that entries run in parallel). TIMEOUT is ctest's, a little
@@ -130,6 +137,16 @@ function(ddsrl_pytest name file id timeout)
   set(domain)
   if(DEFINED P_DOMAIN)
     set(domain --domain ${P_DOMAIN})
+    if(P_DOMAIN LESS 100 OR (P_DOMAIN GREATER_EQUAL 207 AND P_DOMAIN LESS_EQUAL 212))
+      message(FATAL_ERROR "${name}: DDS domain ${P_DOMAIN} is one the C++ tests use (see above)")
+    endif()
+    get_property(_used GLOBAL PROPERTY DDSRL_TEST_DOMAINS)
+    foreach(_entry IN LISTS _used)
+      if(_entry MATCHES "^${P_DOMAIN}:(.*)$")
+        message(FATAL_ERROR "${name}: DDS domain ${P_DOMAIN} is ${CMAKE_MATCH_1}'s already")
+      endif()
+    endforeach()
+    set_property(GLOBAL APPEND PROPERTY DDSRL_TEST_DOMAINS "${P_DOMAIN}:${name}")
   endif()
   add_test(NAME ${name}
            COMMAND ${DDSRL_PYTEST_PYTHON} -m pytest -q -p no:cacheprovider -rA --tb=short
@@ -234,7 +251,7 @@ endforeach()
 # The replay survives: SIGKILLed mid-run, and with its newest snapshot corrupt
 # (tests/fleet/test_replay_recovery.py; zero transitions lost, 475 reached).
 ddsrl_pytest(fleet_replay_sigkill fleet/test_replay_recovery.py "test_replay_sigkill" 330 DOMAIN 117)
-ddsrl_pytest(fleet_replay_silent_reconnect fleet/test_replay_recovery.py "test_replay_silent_reconnect" 320 DOMAIN 113)
+ddsrl_pytest(fleet_replay_silent_reconnect fleet/test_replay_recovery.py "test_replay_silent_reconnect" 320 DOMAIN 181)
 ddsrl_pytest(fleet_replay_corrupt_truncate fleet/test_replay_recovery.py "test_replay_corrupt_snapshot[truncate]" 330
              DOMAIN 118)
 ddsrl_pytest(fleet_replay_corrupt_flip fleet/test_replay_recovery.py "test_replay_corrupt_snapshot[flip]" 330
@@ -261,8 +278,9 @@ endforeach()
 
 # ddsrl top under tmux against a running fleet, and the installed ddsrl (cmake --install, cpack)
 # running the default fleet with the build and source trees hidden.
-ddsrl_pytest(fleet_top fleet/test_top.py "" 230 DOMAIN 111)
-ddsrl_pytest(install fleet/test_install.py "" 310 DOMAIN 112)
+ddsrl_pytest(fleet_top fleet/test_top.py "" 230 DOMAIN 115)
+ddsrl_pytest(fleet_ended_listeners fleet/test_fleet.py "test_a_run_ending_leaves_a_live_runs_ports" 270 DOMAIN 182)
+ddsrl_pytest(install fleet/test_install.py "" 310 DOMAIN 180)
 
 # DDS Security (tests/fleet/test_security.py): a secured fleet against impostors on its domain,
 # credentials refused at start, `ddsrl security init` on hostile folders.
@@ -337,7 +355,7 @@ add_dependencies(sharded_learner_test ddsrl)
 
 # A replay service in the test process serving two data-parallel learners (fleet.learners):
 # replies on each learner's own topic, on-policy rollouts by actor, snapshots across learner
-# counts. Domains 207-211.
+# counts. Domains 207-212.
 ddsrl_test(replay_learners_test SOURCES fleet/replay_learners_test.cpp LIBS ddsrl_replay_service)
 target_compile_definitions(replay_learners_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

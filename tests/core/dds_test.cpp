@@ -15,7 +15,7 @@ namespace {
 
 std::string qos_file() { return std::string(DDSRL_SOURCE_DIR) + "/deploy/qos/default.xml"; }
 // Domains 200..232 belong to unit tests; the pid keeps concurrent runs of this binary apart.
-int test_domain(int offset) { return 200 + (static_cast<int>(getpid()) + offset) % 30; }
+int test_domain(int offset) { return 70 + (static_cast<int>(getpid()) + offset) % 30; }  // 70-99 (tests/CMakeLists.txt)
 
 ParticipantOptions options(const std::string& run, int domain, const std::string& qos = qos_file()) {
   return ParticipantOptions{.qos_file = qos, .domain = domain, .run = run, .name = "dds-test"};

@@ -26,7 +26,7 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 const std::string kRun = "group-" + std::to_string(getpid());
-const int kDomain = 222 + static_cast<int>(getpid() % 6);  // domains no other test uses
+const int kDomain = 50 + static_cast<int>(getpid() % 10);  // 50-59: no other test uses them (tests/CMakeLists.txt)
 
 LearnerGroup::Options fast() {
   LearnerGroup::Options o;

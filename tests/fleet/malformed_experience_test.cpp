@@ -22,7 +22,7 @@ using testing_fleet::cartpole_chunk;
 
 TEST(MalformedExperience, IsRejectedAndCountedWithoutCrashingTheReplay) {
   const std::string run = "malformed-" + std::to_string(getpid());
-  const int domain = 150 + static_cast<int>(getpid() % 40);
+  const int domain = 30 + static_cast<int>(getpid() % 10);  // 30-39: no other test uses them (tests/CMakeLists.txt)
   const std::string log = testing::TempDir() + "/" + run + "-replay.log";
   testing_fleet::ReplayProcess process("cartpole_dqn.yaml", run, domain, log);
   launcher::ChildProcess& replay = process.child();

@@ -178,7 +178,7 @@ TEST(ReplayLearners, ALearnerCountOutsideOneToEightIsRefused) {
   for (int learners : {0, 9, -1}) {
     const std::string run = run_name("count");
     try {
-      replay::ReplayService service(replay_options(run, 206, learners, false));
+      replay::ReplayService service(replay_options(run, 212, learners, false));
       ADD_FAILURE() << "learners " << learners << " was accepted";
     } catch (const std::invalid_argument& e) {
       EXPECT_NE(std::string(e.what()).find("learners"), std::string::npos) << "the message names the option: " << e.what();

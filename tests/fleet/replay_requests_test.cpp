@@ -19,7 +19,7 @@ using core::dds::Clock;
 
 TEST(ReplayRequests, ADeadLearnersWaitingRequestGivesWayToItsSuccessor) {
   const std::string run = "requests-" + std::to_string(getpid());
-  const int domain = 125 + static_cast<int>(getpid() % 25);  // domains no ctest entry names
+  const int domain = 20 + static_cast<int>(getpid() % 10);  // 20-29: no other test uses them (tests/CMakeLists.txt)
   testing_fleet::ReplayProcess process("cartpole_ppo.yaml", run, domain, testing::TempDir() + "/" + run + "-replay.log");
 
   namespace profile = core::dds::profile;

@@ -57,7 +57,7 @@ msg::SampleReply reply_to(const std::string& run, std::uint32_t shard, const msg
 
 TEST(ShardedLearner, GathersEachBatchFromBothShardsAndRefusesWhatDoesNotFit) {
   const std::string run = "shards-" + std::to_string(getpid());
-  const int domain = 180 + static_cast<int>(getpid() % 10);  // domains no ctest entry names
+  const int domain = 40 + static_cast<int>(getpid() % 5);  // 40-44: no other test uses them (tests/CMakeLists.txt)
   testing_fleet::RoleProcess learner("learner", "cartpole_dqn.yaml", run, domain,
                                      testing::TempDir() + "/" + run + "-learner.log",
                                      {"--set", "fleet.replay_shards=2", "--set", "fleet.actors=2", "--set", "dqn.sampler=prioritized",
@@ -222,7 +222,7 @@ TEST(ShardedLearner, GathersEachBatchFromBothShardsAndRefusesWhatDoesNotFit) {
 // shard it is in its ReplayProgress.
 TEST(ShardedReplay, TakesItsOwnActorsChunksOnly) {
   const std::string run = "shard-replay-" + std::to_string(getpid());
-  const int domain = 190 + static_cast<int>(getpid() % 10);  // domains no ctest entry names
+  const int domain = 45 + static_cast<int>(getpid() % 5);  // 45-49: no other test uses them (tests/CMakeLists.txt)
   testing_fleet::RoleProcess replay("replay", "cartpole_dqn.yaml", run, domain,
                                     testing::TempDir() + "/" + run + "-replay.log",
                                     {"--set", "fleet.replay_shards=2", "--set", "fleet.actors=4", "--index", "1"});

@@ -336,3 +336,36 @@ def test_outside_stop(launch, ddsrl, domain, wait_for):
     learner_log = read(os.path.join(f.dir, "learner.log"))
     assert "stopping: a stop Control from control-0" in learner_log, learner_log[-500:]
     assert f.processes["learner-0"]["counters"]["stop"]["from"]["control"]["incarnation"] == by["incarnation"]
+
+
+def heard_keys(ddsrl, domain, run):
+    """The role-index keys `ddsrl top --once` hears of `run` in 3 s."""
+    p = subprocess.run([ddsrl, "top", "--once", "--json", "--seconds", "3", "--domain", str(domain), "--run", run],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, f"ddsrl top: {p.stderr}"
+    snapshot = json.loads(p.stdout.strip().splitlines()[-1])
+    return {f"{q['role']}-{q['index']}" for r in snapshot.get("runs", []) for q in r.get("processes", [])}
+
+
+@pytest.mark.timeout(240)
+def test_a_run_ending_leaves_a_live_runs_ports(launch, ddsrl, domain):
+    """A listener that ended (a `top`) leaves its shared-memory port file, which a live fleet's
+    processes keep mapped to write to. A run ending on the same domain removes the domain's
+    abandoned port files: not those, or the fleet writes into an unlinked file for good and
+    every later `top` or `control` given that participant id goes unheard (launcher/shm_cleanup.hpp)."""
+    f = launch("live", "cartpole_dqn.yaml", "--actors", "2", "--set", "eval.every=0",
+               "--set", "stop.env_steps=100000000")
+    f.wait_ready()
+    everyone = {"launcher-0", "replay-0", "learner-0", "actor-0", "actor-1"}
+    for _ in range(2):  # listeners that end, their ports mapped by the fleet's processes
+        assert heard_keys(ddsrl, domain, f.run) == everyone
+    g = launch("ends", "cartpole_dqn.yaml", "--actors", "1", "--set", "eval.every=0", "--set", "stop.env_steps=2000")
+    code = g.finish(150)
+    assert code == 2, f"the short run on the same domain ran to its budget (exit {code}: {g.summary.get('reason')})"
+    assert f.proc.poll() is None, f"the live run goes on: {f.stderr()[-500:]}"
+    for _ in range(2):
+        assert heard_keys(ddsrl, domain, f.run) == everyone, "a later top hears the live run"
+    r = subprocess.run([ddsrl, "control", "stop", "--run", f.run, "--domain", str(domain), "--expect", "5"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, f"a later control reaches the live run: {r.stdout}{r.stderr}"
+    assert f.finish(60) == 3

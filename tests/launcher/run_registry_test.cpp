@@ -2,7 +2,12 @@
 // plain Fast DDS names in /dev/shm and benchmark folders whose own owner is gone.
 #include "launcher/run_registry.hpp"
 
+#include "launcher/shm_cleanup.hpp"
+
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -27,10 +32,11 @@ struct Registry {
   }
   ~Registry() { fs::remove_all(dir); }
   void dead_entry(const std::string& run, const std::string& files, const std::string& scratch) const {
-    // pid 1's start time is not 12345 ticks: the launcher it names is gone.
+    // pid 1 did not start a tick after this process: the launcher it names is gone, and it
+    // started a moment ago (what a dead run's processes made is looked for since then).
     std::ofstream(dir / (run + ".json")) << R"({"run":")" << run << R"(","domain":7,"launcher_pid":1,)"
-                                         << R"("launcher_start":12345,"files":)" << files << R"(,"scratch":")" << scratch
-                                         << R"("})";
+                                         << R"("launcher_start":)" << ddsrl::launcher::process_start_time(getpid()) + 1
+                                         << R"(,"files":)" << files << R"(,"scratch":")" << scratch << R"("})";
   }
   fs::path dir;
 };
@@ -117,4 +123,67 @@ TEST(RunRegistry, UnreadableEntriesAreDroppedAndReported) {
   fs::remove("/dev/shm/" + shm);
   fs::remove("/dev/shm/" + shm + "_el");
   EXPECT_TRUE(fs::is_empty(r.dir)) << "and dropped";
+}
+
+namespace {
+// A file in /dev/shm made by the test, removed at its end.
+struct ShmFile {
+  explicit ShmFile(std::string n) : name(std::move(n)), path("/dev/shm/" + name) { std::ofstream(path) << std::string(4096, 'x'); }
+  ~ShmFile() { fs::remove(path); }
+  void made_at(time_t t) const {
+    const timespec times[2] = {{t, 0}, {t, 0}};
+    EXPECT_EQ(utimensat(AT_FDCWD, path.c_str(), times, 0), 0);
+  }
+  std::string name, path;
+};
+}  // namespace
+
+TEST(ShmCleanup, APortALiveProcessHasMappedIsNotRemoved) {
+  // Domain 230 (ports 64900-65149), which no test runs on: a port its listener left (a `top`
+  // that ended) while a live sender (this test) still maps it to write to it.
+  const ShmFile port("fastrtps_port65149");
+  const int fd = ::open(port.path.c_str(), O_RDWR);
+  ASSERT_GE(fd, 0);
+  void* map = mmap(nullptr, 4096, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+  ASSERT_NE(map, MAP_FAILED);
+  ::close(fd);
+  ddsrl::launcher::remove_abandoned_fastdds_files({}, 230);
+  EXPECT_TRUE(fs::exists(port.path)) << "unlinked, a later listener of that id would make it anew, unheard by the sender";
+  munmap(map, 4096);
+  EXPECT_GE(ddsrl::launcher::remove_abandoned_fastdds_files({}, 230), 1);
+  EXPECT_FALSE(fs::exists(port.path)) << "nobody maps it or listens on it: abandoned";
+  // The same for a run's own listener's port, named by its lock: a sender that maps it keeps it.
+  const ShmFile own("fastrtps_port65148"), own_el("fastrtps_port65148_el");
+  const int open_fd = ::open(own.path.c_str(), O_RDONLY);  // open is enough: a sender's mapping holds it open
+  ASSERT_GE(open_fd, 0);
+  ddsrl::launcher::remove_abandoned_fastdds_files({own_el.name}, 229);
+  EXPECT_TRUE(fs::exists(own.path));
+  ::close(open_fd);
+  ddsrl::launcher::remove_abandoned_fastdds_files({own_el.name}, 229);
+  EXPECT_FALSE(fs::exists(own.path) || fs::exists(own_el.path));
+}
+
+TEST(ShmCleanup, SegmentsADeadRunNeverSawAreRemovedIfDeadAndMadeInItsTime) {
+  // Made in 2001 (a time no real run of this machine covers, so that a concurrent cleanup
+  // leaves them alone): a dead run that started in 2000 made them.
+  const std::string stem = "fastrtps_ddsrltest" + std::to_string(getpid());
+  const time_t y2000 = 946684800, y2001 = y2000 + 366 * 86400;
+  const ShmFile dead(stem + "a"), dead_el(stem + "a_el");
+  const ShmFile named(stem + "b"), named_el(stem + "b_el");
+  const ShmFile held(stem + "c"), held_el(stem + "c_el");
+  const ShmFile before(stem + "d"), before_el(stem + "d_el");
+  const ShmFile young(stem + "e"), young_el(stem + "e_el");
+  for (const ShmFile* f : {&dead_el, &named_el, &held_el, &young_el}) f->made_at(y2001);
+  before_el.made_at(y2000 - 10);
+  young_el.made_at(time(nullptr));
+  const int lock = ::open(held_el.path.c_str(), O_RDONLY);
+  ASSERT_EQ(flock(lock, LOCK_EX), 0);  // a live participant's
+  const int removed = ddsrl::launcher::remove_unnamed_dead_segments(static_cast<double>(y2000), {named_el.name});
+  ::close(lock);
+  EXPECT_EQ(removed, 2) << "the dead one's segment and lock";
+  EXPECT_FALSE(fs::exists(dead.path) || fs::exists(dead_el.path));
+  EXPECT_TRUE(fs::exists(named.path)) << "an entry names it: that run's own cleanup takes it";
+  EXPECT_TRUE(fs::exists(held.path)) << "its owner lives";
+  EXPECT_TRUE(fs::exists(before.path)) << "older than the run";
+  EXPECT_TRUE(fs::exists(young.path)) << "made in the last 2 s: its maker may be about to lock it";
 }

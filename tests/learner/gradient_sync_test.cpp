@@ -70,7 +70,7 @@ void with_two_members(const std::string& kind, const Train& train) {
     return;
   }
   const std::string run = "sync-" + std::to_string(getpid());
-  const int domain = 216 + static_cast<int>(getpid() % 6);  // domains no other test uses
+  const int domain = 60 + static_cast<int>(getpid() % 10);  // 60-69: no other test uses them (tests/CMakeLists.txt)
   std::latch done(2);  // a member's last values must reach the other before its writer goes
   for (int l = 0; l < 2; ++l) {
     threads.emplace_back([&, l] {
