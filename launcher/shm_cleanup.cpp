@@ -1,11 +1,17 @@
 #include "launcher/shm_cleanup.hpp"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <ctime>
+#include <algorithm>
+#include <chrono>
+#include <thread>
+#include <vector>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -37,6 +43,17 @@ int remove(const std::string& name) {
   std::error_code ec;
   return std::filesystem::remove(kShm / name, ec) ? 1 : 0;
 }
+
+// Removes a lock file nobody holds that was made over a second ago: a listener takes its
+// lock right after making the file, and one unlinked in between would lock a file nobody sees.
+int remove_settled(const std::string& lock) {
+  struct stat st {};
+  if (lstat((kShm / lock).c_str(), &st) != 0 || !S_ISREG(st.st_mode) || st.st_mtime > std::time(nullptr) - 1 ||
+      !lock_is_free(kShm / lock)) {
+    return 0;
+  }
+  return remove(lock);
+}
 }  // namespace
 
 std::set<std::string> shm_files_locked_by(const std::set<pid_t>& pids) {
@@ -63,22 +80,40 @@ std::set<std::string> shm_files_locked_by(const std::set<pid_t>& pids) {
   return names;
 }
 
-bool remove_if_unused(const std::string& name) {
+Removal remove_if_unused(const std::string& name) {
   // O_NONBLOCK: another's lease on it would otherwise block this open until broken.
   const int fd = ::open((kShm / name).c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOFOLLOW);
-  if (fd < 0) return false;
-  bool removed = false;
-  if (fcntl(fd, F_SETLEASE, F_WRLCK) == 0) {  // nobody else has it open or mapped, until released
-    removed = ::unlink((kShm / name).c_str()) == 0;
+  if (fd < 0) return errno == ENOENT ? Removal::kGone : Removal::kInUse;
+  Removal result = Removal::kInUse;
+  // A lease's holder is signalled when another process opens the file: SIGIO by default, which
+  // kills; SIGURG's default is to ignore it, and nothing here handles SIGURG.
+  if (fcntl(fd, F_SETSIG, SIGURG) == 0 && fcntl(fd, F_SETLEASE, F_WRLCK) == 0) {
+    // Nobody else has it open or mapped. An open since then waits for the lease (its path
+    // already resolved to this file): F_GETLEASE says so, and the file is kept. An open between
+    // this check and the unlink still gets the unlinked file: a window of a system call.
+    if (fcntl(fd, F_GETLEASE) == F_WRLCK && ::unlink((kShm / name).c_str()) == 0) result = Removal::kRemoved;
     fcntl(fd, F_SETLEASE, F_UNLCK);
   }
   ::close(fd);
-  return removed;
+  return result;
 }
 
 int remove_unnamed_dead_segments(double since, const std::set<std::string>& named) {
-  const double young = static_cast<double>(std::time(nullptr)) - 2.0;
+  // A live participant takes its lock right after making the file: one made in the last half
+  // second is looked at again once that old, and removed only if its lock is free then.
+  constexpr double kSettle = 0.5;
+  const auto now = [] {
+    timespec t{};
+    clock_gettime(CLOCK_REALTIME, &t);
+    return static_cast<double>(t.tv_sec) + t.tv_nsec * 1e-9;
+  };
   int removed = 0;
+  std::vector<std::string> settling;
+  double newest = 0;
+  const auto take = [&](const std::string& lock) {
+    const std::string segment = lock.substr(0, lock.size() - 3);
+    removed += remove(segment) + remove(lock) + remove("sem." + segment + "_mutex");
+  };
   std::error_code ec;
   for (const auto& e : std::filesystem::directory_iterator(kShm, ec)) {
     const std::string lock = e.path().filename().string();
@@ -89,9 +124,19 @@ int remove_unnamed_dead_segments(double since, const std::set<std::string>& name
     struct stat st {};
     if (lstat(e.path().c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
     const double made = static_cast<double>(st.st_mtim.tv_sec) + st.st_mtim.tv_nsec * 1e-9;
-    if (made < since || made > young || !lock_is_free(e.path())) continue;
-    const std::string segment = lock.substr(0, lock.size() - 3);
-    removed += remove(segment) + remove(lock) + remove("sem." + segment + "_mutex");
+    if (made < since || !lock_is_free(e.path())) continue;
+    if (made > now() - kSettle) {
+      settling.push_back(lock);
+      newest = std::max(newest, made);
+    } else {
+      take(lock);
+    }
+  }
+  if (settling.empty()) return removed;
+  const double wait = newest + kSettle - now();
+  if (wait > 0) std::this_thread::sleep_for(std::chrono::duration<double>(std::min(wait, kSettle)));
+  for (const std::string& lock : settling) {
+    if (lock_is_free(kShm / lock)) take(lock);
   }
   return removed;
 }
@@ -109,12 +154,15 @@ int remove_abandoned_fastdds_files(const std::set<std::string>& seen_locked, int
     // A listener's port may still be mapped by its senders (shm_cleanup.hpp); a participant's
     // segment only by readers of what its dead owner wrote, which a new one never shares.
     if (starts_with(segment, "fastrtps_port")) {
-      if (!remove_if_unused(segment)) continue;
-      removed += 1;
+      // The dead listener's lock goes whatever becomes of the port (a listener to come makes
+      // its own). A port in use keeps its semaphore: the last of its senders to close it
+      // removes both (Fast DDS's Port destructor), which left alone its listener's lock.
+      const Removal r = remove_if_unused(segment);
+      removed += (r == Removal::kRemoved ? 1 : 0) + remove(lock);
+      if (r != Removal::kInUse) removed += remove("sem." + segment + "_mutex");
     } else {
-      removed += remove(segment);
+      removed += remove(segment) + remove(lock) + remove("sem." + segment + "_mutex");
     }
-    removed += remove(lock) + remove("sem." + segment + "_mutex");
   }
   const int first = 7400 + 250 * domain, last = first + 249;
   std::error_code ec;
@@ -127,11 +175,12 @@ int remove_abandoned_fastdds_files(const std::set<std::string>& seen_locked, int
     } catch (const std::exception&) {
       continue;
     }
-    if (port < first || port > last || held(kShm / (name + "_el")) || held(kShm / (name + "_sl")) ||
-        !remove_if_unused(name)) {
-      continue;
+    if (port < first || port > last || held(kShm / (name + "_el")) || held(kShm / (name + "_sl"))) continue;
+    if (remove_if_unused(name) == Removal::kRemoved) {
+      removed += 1 + remove(name + "_el") + remove(name + "_sl") + remove("sem." + name + "_mutex");
+    } else {  // in use by its senders: only its dead listener's locks go (see above)
+      removed += remove_settled(name + "_el") + remove_settled(name + "_sl");
     }
-    removed += 1 + remove(name + "_el") + remove(name + "_sl") + remove("sem." + name + "_mutex");
   }
   return removed;
 }

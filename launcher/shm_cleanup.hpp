@@ -12,7 +12,9 @@
 //     anew, and they write into the old one for good (a live fleet unheard by every later
 //     `top` and `control` on the low participant ids). "Nobody has it open" is the kernel's
 //     word: a write lease (fcntl F_SETLEASE), granted only then and held while the file is
-//     unlinked; a file whose lease cannot be taken (another user's) is left alone.
+//     unlinked; a file whose lease cannot be taken (another user's) is left alone. A listener
+//     that opens the file in the one system call between the last check and the unlink still
+//     gets the unlinked file: narrowed, not closed.
 //   - segments whose lock is free that were made while the run lived and that no registry
 //     entry names: a process started in the last second before its launcher was SIGKILLed was
 //     never seen (the launcher looks once a second), and died with it.
@@ -31,17 +33,20 @@ namespace ddsrl::launcher {
 // The /dev/shm names flock()ed right now by one of `pids`. Never throws.
 std::set<std::string> shm_files_locked_by(const std::set<pid_t>& pids);
 
-// Removes /dev/shm/`name` if no process has it open or mapped (the write lease above); returns
-// whether it did. Never throws.
-bool remove_if_unused(const std::string& name);
+// Removes /dev/shm/`name` if no process has it open or mapped (the write lease above), or says
+// why not: in use (or its lease could not be taken: another user's), or gone already. Never
+// throws; signals nothing to this process (a lease broken meanwhile is sent as SIGURG, ignored).
+enum class Removal { kRemoved, kInUse, kGone };
+Removal remove_if_unused(const std::string& name);
 
 // Removes the abandoned files of the first two rules; returns how many were removed.
 int remove_abandoned_fastdds_files(const std::set<std::string>& seen_locked, int domain);
 
 // The third rule: removes the participant segments (not ports) whose lock is free, whose lock
-// file was made at `since` (seconds since the epoch) or later and at least 2 s ago (a live
-// participant takes its lock right after making the file), and whose lock is not in `named`.
-// Returns how many files were removed.
+// file was made at `since` (seconds since the epoch) or later, and whose lock is not in
+// `named`. A live participant takes its lock right after making the file, so one made in the
+// last half second is looked at again when that old (this may wait up to 0.5 s). Returns how
+// many files were removed.
 int remove_unnamed_dead_segments(double since, const std::set<std::string>& named);
 
 }  // namespace ddsrl::launcher

@@ -117,6 +117,7 @@ endif()
 
 # DDS domains of the tests: every entry runs on its own, so that entries can run in parallel
 # (a shared domain shares the participants' port numbers and their shared-memory port files).
+#   18-19    run_registry_test's fake port files (no participants)
 #   20-99    the C++ tests that make participants, each binary a block of its own, the domain
 #            picked from the process id (replay_requests 20-29, malformed_experience 30-39,
 #            sharded_learner 40-49, learner_group 50-59, gradient_sync 60-69, dds 70-99)

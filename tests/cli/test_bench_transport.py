@@ -85,6 +85,36 @@ def test_a_failed_writer_leaves_the_log_its_error_names(ddsrl, domain, tmp_path)
         shutil.rmtree(os.path.dirname(log), ignore_errors=True)
 
 
+def locked_by_tree(root):
+    """The /dev/shm lock files ("..._el") that process `root` and its descendants hold (flock)."""
+    children = {}
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                children.setdefault(int(f.read().rsplit(")", 1)[1].split()[1]), []).append(int(pid))
+        except (OSError, IndexError, ValueError):
+            pass
+    tree, todo = set(), [root]
+    while todo:
+        pid = todo.pop()
+        tree.add(pid)
+        todo.extend(children.get(pid, []))
+    inodes = set()
+    with open("/proc/locks") as locks:
+        for line in locks:
+            parts = line.replace("->", "").split()
+            if len(parts) >= 6 and parts[1] == "FLOCK" and int(parts[4]) in tree:
+                inodes.add(int(parts[5].rsplit(":", 1)[1]))
+    names = set()
+    for name in os.listdir("/dev/shm"):
+        try:
+            if name.endswith("_el") and os.stat(os.path.join("/dev/shm", name)).st_ino in inodes:
+                names.add(name)
+        except OSError:
+            pass
+    return names
+
+
 @pytest.mark.timeout(120)
 def test_a_killed_bench_leaves_nothing_that_clean_does_not_remove(ddsrl, domain):
     """SIGKILLed, the bench cannot remove its scratch folder (/tmp/ddsrl-bench-XXXXXX) or its
@@ -94,6 +124,7 @@ def test_a_killed_bench_leaves_nothing_that_clean_does_not_remove(ddsrl, domain)
     entry = f"/dev/shm/ddsrl-runs/bench-transport-{p.pid}.json"
     deadline = time.monotonic() + 60
     scratch = None
+    held = set()  # what the bench's processes held locked, up to the kill
     try:
         # Its entry with the scratch folder and, once the writers publish, their segments.
         while time.monotonic() < deadline and p.poll() is None:
@@ -107,6 +138,7 @@ def test_a_killed_bench_leaves_nothing_that_clean_does_not_remove(ddsrl, domain)
                 pass
             time.sleep(0.05)
         assert scratch, f"the bench recorded its scratch folder and Fast DDS files in {entry}"
+        held = locked_by_tree(p.pid)
     finally:
         p.kill()
         p.wait()
@@ -123,3 +155,9 @@ def test_a_killed_bench_leaves_nothing_that_clean_does_not_remove(ddsrl, domain)
     removed = re.search(r"removed (\d+) Fast DDS files and (\d+) benchmark folders", c.stdout)
     assert removed and int(removed.group(1)) >= 1 and int(removed.group(2)) >= 1, c.stdout
     assert f"bench-transport-{p.pid}" in c.stdout, f"the dead run is named: {c.stdout}"
+    # Every segment its processes held is gone, those it had not recorded yet too (a writer
+    # started in the last second before the kill; launcher/shm_cleanup.hpp).
+    participants = {n for n in held if not n.startswith("fastrtps_port")}
+    assert participants, f"the bench's processes held segments: {held}"
+    left = sorted(n for n in participants if os.path.exists(f"/dev/shm/{n}"))
+    assert not left, f"ddsrl clean removed every segment of the killed bench: {left} left"

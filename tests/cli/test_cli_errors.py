@@ -222,12 +222,12 @@ def test_set_for_the_algorithm_switched_to_is_used(run, tmp_path, preset):
 
 @pytest.mark.parametrize("name", ["*", "c?rtpole*", "[a-z]*", "../../x", "a/b", ".hidden", "-dash", "x" * 65, "x" * 100000],
                          ids=lambda n: n if len(n) < 70 else f"{len(n)} characters")
-def test_run_names_that_are_wildcards_or_paths_are_refused(run, tmp_path, preset, name):
+def test_run_names_that_are_wildcards_or_paths_are_refused(run, tmp_path, preset, name, domain):
     # Run names are DDS partitions (which match wildcards) and folders under runs/.
     for command in (["launch", preset, "--run", name, "--run-dir", str(tmp_path / "run")],
-                    ["replay", preset, "--run", name, "--domain", "230"],
-                    ["control", "stop", "--run", name, "--domain", "230", "--wait", "0.1"],
-                    ["top", "--once", "--run", name, "--domain", "230", "--seconds", "0.1"]):
+                    ["replay", preset, "--run", name, "--domain", str(domain)],
+                    ["control", "stop", "--run", name, "--domain", str(domain), "--wait", "0.1"],
+                    ["top", "--once", "--run", name, "--domain", str(domain), "--seconds", "0.1"]):
         r = run(command)
         # A command line's fault (64), quoting a hostile name by its start only.
         assert r.returncode == 64 and "run name" in r.stderr, f"{command[0]} --run {name!r}: {r.stderr[-300:]!r}"
@@ -250,16 +250,16 @@ def test_domains_the_transport_cannot_serve_are_refused(run, tmp_path, preset):
     assert not (tmp_path / "run" / "replay.log").exists(), "nothing was started"
 
 
-def test_a_run_folder_that_holds_a_run_is_refused(run, tmp_path, preset):
+def test_a_run_folder_that_holds_a_run_is_refused(run, tmp_path, preset, domain):
     folder = tmp_path / "run"
     folder.mkdir()
     (folder / "config.yaml").write_text("env: CartPole-v1\n")
     (folder / "metrics.csv").write_text("seconds,env_steps\n1,100\n")
     # A train's folder (no run.json): only --overwrite is offered, --resume could not continue it.
-    r = run(["launch", preset, "--run-dir", str(folder), "--domain", "230"])
+    r = run(["launch", preset, "--run-dir", str(folder), "--domain", str(domain)])
     assert r.returncode != 0 and "not a launch's" in r.stderr and "--overwrite" in r.stderr, r.stderr[-300:]
     (folder / "run.json").write_text("{}")
-    r = run(["launch", preset, "--run-dir", str(folder), "--domain", "230"])
+    r = run(["launch", preset, "--run-dir", str(folder), "--domain", str(domain)])
     assert r.returncode != 0 and "--resume" in r.stderr and "--overwrite" in r.stderr, r.stderr[-300:]
     assert (folder / "metrics.csv").read_text() == "seconds,env_steps\n1,100\n", "the old run's files are untouched"
     for extra in (["--set", "stop.env_steps=5"], ["--actors", "2"], ["--domain", "7"], ["--overwrite"],
@@ -271,7 +271,7 @@ def test_a_run_folder_that_holds_a_run_is_refused(run, tmp_path, preset):
         fcntl.flock(lock, fcntl.LOCK_EX)
         lock.write("4242")
         lock.flush()
-        for command in (["launch", preset, "--run-dir", str(folder), "--overwrite", "--domain", "230"],
+        for command in (["launch", preset, "--run-dir", str(folder), "--overwrite", "--domain", str(domain)],
                         ["launch", "--resume", str(folder)]):
             r = run(command)
             assert r.returncode == 1 and "in use by process 4242" in r.stderr, f"{command}: {r.stderr[-300:]!r}"
@@ -281,10 +281,10 @@ def test_a_run_folder_that_holds_a_run_is_refused(run, tmp_path, preset):
 
 
 @pytest.mark.parametrize("path", ["/tmp/x", "../x", "a/../../x", "", "./x", "ck\x01", "x" * 200])
-def test_checkpoint_paths_outside_the_run_folder_are_refused_before_sending(run, path):
+def test_checkpoint_paths_outside_the_run_folder_are_refused_before_sending(run, path, domain):
     # A checkpoint is written under RUN/checkpoints by the processes themselves; ddsrl control
     # refuses anything else up front (and so would every process).
-    r = run(["control", "checkpoint", "--path", path, "--run", "x", "--domain", "230", "--wait", "0.1"])
+    r = run(["control", "checkpoint", "--path", path, "--run", "x", "--domain", str(domain), "--wait", "0.1"])
     assert r.returncode == 64 and "path" in r.stderr.lower(), f"--path {path!r}: {r.returncode} {r.stderr[-300:]!r}"
     assert "listening" not in r.stderr, "refused before waiting for any process"
 

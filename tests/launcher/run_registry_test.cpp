@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -32,11 +33,11 @@ struct Registry {
   }
   ~Registry() { fs::remove_all(dir); }
   void dead_entry(const std::string& run, const std::string& files, const std::string& scratch) const {
-    // pid 1 did not start a tick after this process: the launcher it names is gone, and it
-    // started a moment ago (what a dead run's processes made is looked for since then).
+    // A start time of -1 names no process: the launcher is gone, and the segments made in its
+    // time are not looked for (that would sweep what concurrent tests' killed processes left).
     std::ofstream(dir / (run + ".json")) << R"({"run":")" << run << R"(","domain":7,"launcher_pid":1,)"
-                                         << R"("launcher_start":)" << ddsrl::launcher::process_start_time(getpid()) + 1
-                                         << R"(,"files":)" << files << R"(,"scratch":")" << scratch << R"("})";
+                                         << R"("launcher_start":-1,"files":)" << files << R"(,"scratch":")" << scratch
+                                         << R"("})";
   }
   fs::path dir;
 };
@@ -139,28 +140,37 @@ struct ShmFile {
 }  // namespace
 
 TEST(ShmCleanup, APortALiveProcessHasMappedIsNotRemoved) {
-  // Domain 230 (ports 64900-65149), which no test runs on: a port its listener left (a `top`
-  // that ended) while a live sender (this test) still maps it to write to it.
-  const ShmFile port("fastrtps_port65149");
+  // Domain 19 (ports 12150-12399), which no test runs on (tests/CMakeLists.txt): a port its
+  // listener left (a `top` that ended) while a live sender (this test) still maps it.
+  const ShmFile port("fastrtps_port12399");
   const int fd = ::open(port.path.c_str(), O_RDWR);
   ASSERT_GE(fd, 0);
   void* map = mmap(nullptr, 4096, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
   ASSERT_NE(map, MAP_FAILED);
   ::close(fd);
-  ddsrl::launcher::remove_abandoned_fastdds_files({}, 230);
+  const ShmFile port_el("fastrtps_port12399_el"), young_el_of_port("fastrtps_port12399_sl");
+  port_el.made_at(time(nullptr) - 10);  // its dead listener's (SIGKILLed: Fast DDS left it)
+  ddsrl::launcher::remove_abandoned_fastdds_files({}, 19);
   EXPECT_TRUE(fs::exists(port.path)) << "unlinked, a later listener of that id would make it anew, unheard by the sender";
+  EXPECT_FALSE(fs::exists(port_el.path)) << "the dead listener's lock goes";
+  EXPECT_TRUE(fs::exists(young_el_of_port.path)) << "a lock made just now: its listener may be about to take it";
   munmap(map, 4096);
-  EXPECT_GE(ddsrl::launcher::remove_abandoned_fastdds_files({}, 230), 1);
+  EXPECT_GE(ddsrl::launcher::remove_abandoned_fastdds_files({}, 19), 1);
   EXPECT_FALSE(fs::exists(port.path)) << "nobody maps it or listens on it: abandoned";
   // The same for a run's own listener's port, named by its lock: a sender that maps it keeps it.
-  const ShmFile own("fastrtps_port65148"), own_el("fastrtps_port65148_el");
+  const ShmFile own("fastrtps_port12398"), own_el("fastrtps_port12398_el");
   const int open_fd = ::open(own.path.c_str(), O_RDONLY);  // open is enough: a sender's mapping holds it open
   ASSERT_GE(open_fd, 0);
-  ddsrl::launcher::remove_abandoned_fastdds_files({own_el.name}, 229);
+  ddsrl::launcher::remove_abandoned_fastdds_files({own_el.name}, 18);
   EXPECT_TRUE(fs::exists(own.path));
+  EXPECT_FALSE(fs::exists(own_el.path)) << "the dead listener's lock goes all the same (a new listener makes its own)";
   ::close(open_fd);
-  ddsrl::launcher::remove_abandoned_fastdds_files({own_el.name}, 229);
-  EXPECT_FALSE(fs::exists(own.path) || fs::exists(own_el.path));
+  ddsrl::launcher::remove_abandoned_fastdds_files({}, 19);
+  EXPECT_FALSE(fs::exists(own.path)) << "unused now: a port of the domain without a listener";
+  // A port gone already: its lock goes all the same.
+  const ShmFile lone_el("fastrtps_port12397_el");
+  EXPECT_EQ(ddsrl::launcher::remove_abandoned_fastdds_files({lone_el.name}, 18), 1);
+  EXPECT_FALSE(fs::exists(lone_el.path));
 }
 
 TEST(ShmCleanup, SegmentsADeadRunNeverSawAreRemovedIfDeadAndMadeInItsTime) {
@@ -175,15 +185,18 @@ TEST(ShmCleanup, SegmentsADeadRunNeverSawAreRemovedIfDeadAndMadeInItsTime) {
   const ShmFile young(stem + "e"), young_el(stem + "e_el");
   for (const ShmFile* f : {&dead_el, &named_el, &held_el, &young_el}) f->made_at(y2001);
   before_el.made_at(y2000 - 10);
-  young_el.made_at(time(nullptr));
+  const timespec just_now[2] = {{0, UTIME_NOW}, {0, UTIME_NOW}};
+  ASSERT_EQ(utimensat(AT_FDCWD, young_el.path.c_str(), just_now, 0), 0);
   const int lock = ::open(held_el.path.c_str(), O_RDONLY);
   ASSERT_EQ(flock(lock, LOCK_EX), 0);  // a live participant's
+  const auto start = std::chrono::steady_clock::now();
   const int removed = ddsrl::launcher::remove_unnamed_dead_segments(static_cast<double>(y2000), {named_el.name});
+  EXPECT_GE(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(300)) << "the young one settled first";
   ::close(lock);
-  EXPECT_EQ(removed, 2) << "the dead one's segment and lock";
+  EXPECT_EQ(removed, 4) << "the dead one's and the young one's segment and lock";
   EXPECT_FALSE(fs::exists(dead.path) || fs::exists(dead_el.path));
   EXPECT_TRUE(fs::exists(named.path)) << "an entry names it: that run's own cleanup takes it";
   EXPECT_TRUE(fs::exists(held.path)) << "its owner lives";
   EXPECT_TRUE(fs::exists(before.path)) << "older than the run";
-  EXPECT_TRUE(fs::exists(young.path)) << "made in the last 2 s: its maker may be about to lock it";
+  EXPECT_FALSE(fs::exists(young.path)) << "made just now, looked at again half a second later: free still";
 }
