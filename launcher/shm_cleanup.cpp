@@ -6,16 +6,16 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <cerrno>
-#include <ctime>
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
-#include <thread>
-#include <vector>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <thread>
+#include <vector>
 
 namespace ddsrl::launcher {
 namespace {
