@@ -120,6 +120,10 @@ class Launcher {
     model_ = experiment::make_model(c_, problem_, 0);
     evaluator_ = std::make_unique<evaluation::Evaluator>(c_.env_id, c_.env_options, c_.eval_episodes, c_.seed + 1000);
     progress_ = std::make_unique<experiment::ProgressLine>(static_cast<double>(c_.stop_env_steps), c_.stop_seconds);
+    // In the registry before the first participant exists: killed before it notes a file, the
+    // run's entry still says when it started, which is how its files are found (shm_cleanup.hpp).
+    registry_.record(fleet_.run, fleet_.domain, shm_locked_);
+    registered_ = true;
     say("run " + fleet_.run + " on domain " + std::to_string(fleet_.domain) + ", folder " + folder_->dir().string() +
         ", config " + o_.config + ", QoS " + fleet_.qos);
   }

@@ -26,11 +26,14 @@ bool ends_with(const std::string& s, const std::string& p) {
   return s.size() >= p.size() && s.compare(s.size() - p.size(), p.size(), p) == 0;
 }
 
-// True when the lock file exists and nobody holds it: its owner is gone.
+// True when the lock file exists, is a regular file and nobody holds it: its owner is gone.
+// Anything else planted in world-writable /dev/shm under such a name (a FIFO, whose open would
+// wait for a writer for good; a link) is not free, so nothing near it is removed.
 bool lock_is_free(const std::filesystem::path& lock_file) {
-  const int fd = open(lock_file.c_str(), O_RDONLY | O_CLOEXEC);
+  const int fd = open(lock_file.c_str(), O_RDONLY | O_NONBLOCK | O_NOFOLLOW | O_CLOEXEC);
   if (fd < 0) return false;
-  const bool free = flock(fd, LOCK_EX | LOCK_NB) == 0;
+  struct stat st {};
+  const bool free = fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && flock(fd, LOCK_EX | LOCK_NB) == 0;
   close(fd);  // releases the lock if we took it
   return free;
 }
@@ -39,9 +42,11 @@ bool held(const std::filesystem::path& lock_file) {
   return std::filesystem::exists(lock_file) && !lock_is_free(lock_file);
 }
 
+// Removes /dev/shm/`name` if it is a regular file: Fast DDS makes nothing else there.
 int remove(const std::string& name) {
-  std::error_code ec;
-  return std::filesystem::remove(kShm / name, ec) ? 1 : 0;
+  struct stat st {};
+  if (lstat((kShm / name).c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return 0;
+  return ::unlink((kShm / name).c_str()) == 0 ? 1 : 0;
 }
 
 // Removes a lock file nobody holds that was made over a second ago: a listener takes its

@@ -12,7 +12,8 @@
 //     anew, and they write into the old one for good (a live fleet unheard by every later
 //     `top` and `control` on the low participant ids). "Nobody has it open" is the kernel's
 //     word: a write lease (fcntl F_SETLEASE), granted only then and held while the file is
-//     unlinked; a file whose lease cannot be taken (another user's) is left alone. A listener
+//     unlinked; a file whose lease cannot be taken (another user's, for a process without
+//     CAP_LEASE: root may take it, and does when nobody uses it) is left alone. A listener
 //     that opens the file in the one system call between the last check and the unlink still
 //     gets the unlinked file: narrowed, not closed.
 //   - segments whose lock is free that were made while the run lived and that no registry
@@ -20,7 +21,9 @@
 //     never seen (the launcher looks once a second), and died with it.
 // Files of concurrent runs are in use (locked) or on other domains, so they are never touched.
 // The third rule may take a dead segment of another Fast DDS program that died meanwhile: its
-// owner is gone too (what `fastdds shm clean` removes).
+// owner is gone too (what `fastdds shm clean` removes). A dead owner's segment is unlinked even
+// if a reader still maps it: that mapping stays valid, and no new participant shares the name.
+// Only regular files are removed, and lock files are opened without blocking or following links.
 #pragma once
 
 #include <sys/types.h>

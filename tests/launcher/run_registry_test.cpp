@@ -9,6 +9,7 @@
 #include <sys/file.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -17,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 
 namespace fs = std::filesystem;
 using ddsrl::launcher::is_scratch_folder;
@@ -199,4 +201,36 @@ TEST(ShmCleanup, SegmentsADeadRunNeverSawAreRemovedIfDeadAndMadeInItsTime) {
   EXPECT_TRUE(fs::exists(held.path)) << "its owner lives";
   EXPECT_TRUE(fs::exists(before.path)) << "older than the run";
   EXPECT_FALSE(fs::exists(young.path)) << "made just now, looked at again half a second later: free still";
+}
+
+TEST(ShmCleanup, AFifoOrLinkPlantedAsALockNeverBlocksOrMisleadsTheCleanup) {
+  // /dev/shm is world-writable: a FIFO named as a port's lock would block an open for reading
+  // until a writer came, so every launch and `ddsrl clean` would hang there.
+  const ShmFile port("fastrtps_port12396");
+  const std::string fifo = "/dev/shm/fastrtps_port12396_el";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  const ShmFile target("ddsrl-test-target-" + std::to_string(getpid()));
+  const std::string link = "/dev/shm/fastrtps_port12395_el";
+  fs::create_symlink(target.path, link);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ddsrl::launcher::remove_abandoned_fastdds_files({"fastrtps_port12396_el", "fastrtps_port12395_el"}, 19);
+    _exit(0);
+  }
+  int status = -1;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (waitpid(child, &status, WNOHANG) == 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (waitpid(child, &status, WNOHANG) == 0) {
+    kill(child, SIGKILL);
+    waitpid(child, &status, 0);
+    ADD_FAILURE() << "the cleanup blocked on a FIFO";
+  }
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  EXPECT_TRUE(fs::exists(port.path)) << "a port whose lock is not a plain free file is not taken as abandoned";
+  EXPECT_TRUE(fs::exists(fs::symlink_status(fifo)) && fs::exists(target.path));
+  fs::remove(fifo);
+  fs::remove(link);
 }
