@@ -8,8 +8,9 @@
 
 namespace ddsrl::core {
 
-// `text` with every control character (below 0x20, and 0x7f) shown as '?', cut to its first
-// `limit` bytes followed by "... (N bytes)" when longer. No quotes are added.
+// `text` with every control character (below 0x20, and 0x7f) and every byte that is not part of
+// a valid UTF-8 sequence shown as '?', cut to its first `limit` bytes (less, not to split a
+// character) followed by "... (N bytes)" when longer. No quotes are added.
 std::string quoted(const std::string& text, std::size_t limit = 80);
 
 }  // namespace ddsrl::core

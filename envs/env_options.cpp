@@ -10,12 +10,9 @@ namespace ddsrl::envs {
 
 std::string shown(std::string text) {
   const std::size_t size = text.size();
-  if (size > 64) {
-    std::size_t cut = 64;
-    while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;  // not inside a UTF-8 character
-    text.resize(cut);
-  }
-  for (char& c : text) c = static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? '?' : c;
+  if (size > 64) text.resize(64);
+  // Ids, keys and values are ASCII: any other byte (half a character, invalid UTF-8) is shown too.
+  for (char& c : text) c = static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f ? '?' : c;
   return size > 64 ? text + "... (" + std::to_string(size) + " bytes)" : text;
 }
 

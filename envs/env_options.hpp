@@ -15,7 +15,7 @@
 namespace ddsrl::envs {
 
 // Outside text (an id, an option's key or value) as envs' messages show it: control characters
-// as '?', cut after 64 bytes with its size; core::quoted's rule, which envs (depending on nothing
+// and non-ASCII bytes as '?', cut after 64 bytes with its size; core::quoted's rule, which envs (depending on nothing
 // of ours) cannot call.
 std::string shown(std::string text);
 

@@ -213,6 +213,18 @@ class Launcher {
     if (const std::string who = RunFolder::holder(dir); !who.empty()) {
       throw core::ConfigError(dir.string() + ": in use by " + who + " (its launch is still running: nothing to resume)");
     }
+    // A run that met its stop rule is done (a SIGTERMed, interrupted, stopped or failed one
+    // may go on; a killed one wrote no summary).
+    if (std::ifstream in{dir / "summary.json"}) {
+      const json done = json::parse(in, nullptr, false);
+      const std::string why = done.is_object() && done.contains("summary") && done["summary"].is_object()
+                                  ? done["summary"].value("stop_reason", std::string())
+                                  : std::string();
+      if (why == "env_steps" || why == "seconds" || why == "target_return") {
+        throw core::ConfigError(dir.string() + ": the run ended (its stop rule: " + why +
+                                ", summary.json): nothing to resume");
+      }
+    }
     json run;
     try {
       std::ifstream in(dir / "run.json");
@@ -232,7 +244,10 @@ class Launcher {
     const auto last = experiment::last_metrics_row(dir);
     const auto value = [&](const char* name) { return last.count(name) ? last.at(name) : 0.0; };
     fleet_status_.continue_from(static_cast<std::uint64_t>(value("env_steps")), static_cast<std::uint64_t>(value("episodes")));
-    resumed_seconds_ = value("seconds");
+    // Its clock from the latest row of either file: a launch killed after an evaluation and
+    // before its next metrics row wrote a later time there.
+    const auto evaluated = experiment::last_csv_row(dir, "evaluations.csv");
+    resumed_seconds_ = std::max(value("seconds"), evaluated.count("seconds") ? evaluated.at("seconds") : 0.0);
     resumed_steps_ = fleet_status_.env_steps();
     min_version_ = static_cast<std::uint64_t>(value("policy_version")) + 1;
     // Incarnations past the last run's: the processes' Status of both can never be mixed.

@@ -104,6 +104,7 @@ std::vector<RunRow> FleetView::snapshot(Clock::time_point now) {
     r.heard = silent;
     double steps_rate = 0, updates_rate = NAN, inserts_rate = NAN, samples_rate = NAN;
     bool any_starting = false, any_stopping = false, replay_sampled = false;
+    double launcher_steps = 0, launcher_episodes = 0;  // the whole run's, a resumed one's earlier steps too
     const auto rate_of = [](const Process& p, double Sample::*field) -> double {
       if (p.history.size() < 2) return NAN;
       const Sample &a = p.history.front(), &b = p.history.back();
@@ -159,12 +160,17 @@ std::vector<RunRow> FleetView::snapshot(Clock::time_point now) {
         }
       } else if (p.role == "launcher") {
         r.eval = counter(p.counters, "eval.mean");
+        launcher_steps = std::max(launcher_steps, row.env_steps);
+        launcher_episodes = std::max(launcher_episodes, p.earlier_episodes + p.episodes);
       }
       for (const core::Metric& m : p.counters) {
         if (m.name.rfind("rejected_", 0) == 0 && m.value > 0) r.rejected[p.role + " " + m.name.substr(9)] = m.value;
       }
       r.rows.push_back(std::move(row));
     }
+    // The actors count what they did; the launcher the run's whole (since before a resume).
+    r.env_steps = std::max(r.env_steps, launcher_steps);
+    r.episodes = std::max(r.episodes, launcher_episodes);
     // The launcher's restart counts, when it reports them, are the truth (it sees deaths
     // whose heartbeats never came).
     for (ProcessRow& row : r.rows) {

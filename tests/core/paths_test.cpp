@@ -62,4 +62,9 @@ TEST(Quoted, ControlCharactersAndLengthAreTamed) {
   EXPECT_EQ(quoted("plain"), "plain");
   EXPECT_EQ(quoted("a\x1b[2Jb\n"), "a?[2Jb?");
   EXPECT_EQ(quoted(std::string(100, 'x'), 10), "xxxxxxxxxx... (100 bytes)");
+  // UTF-8: kept when valid, never cut inside a character; invalid bytes shown as '?'.
+  EXPECT_EQ(quoted("r\xc3\xa9sum\xc3\xa9"), "r\xc3\xa9sum\xc3\xa9");
+  EXPECT_EQ(quoted("ab\xc3\xa9", 3), "ab... (4 bytes)");
+  EXPECT_EQ(quoted("ab\xff" "cd\xc3"), "ab?cd?");
+  EXPECT_EQ(quoted("\xc0\xaf\xe2\x82"), "????") << "overlong and cut sequences";
 }

@@ -211,6 +211,14 @@ TEST(PolicyFile, TrailingJunkIsRefused) {
   const std::string sizes = "ends the file at byte " + std::to_string(after.size() - 3) + " (the file has " +
                             std::to_string(after.size()) + ")";
   EXPECT_NE(tail.find("3 bytes after the trailer, which " + sizes), std::string::npos) << tail;
+  // A trailer cut short, also in the file's bytes: where it starts, and the file's size.
+  std::vector<std::uint8_t> cut = encode_policy_file({{"env", "x"}}, q);
+  cut.resize(cut.size() - 5);
+  const std::string short_tail = message_of([&] { decode_policy_file(cut, "cut.bin"); });
+  EXPECT_NE(short_tail.find("truncated: it starts at byte " + std::to_string(cut.size() - 19) + " and needs 24 bytes, " +
+                            "the file ends 19 bytes later (the file has " + std::to_string(cut.size()) + ")"),
+            std::string::npos)
+      << short_tail;
 }
 
 TEST(PolicyFile, OtherHostileContent) {

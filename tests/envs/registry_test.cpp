@@ -48,6 +48,8 @@ TEST(Registry, OutsideTextInMessagesIsCutAndHarmless) {
   }
   const std::string m = error_of([] { make_env("Pendulum-v1", EnvOptions::parse("", {"g=\x1b[2J"})); });
   EXPECT_NE(m.find("g=?[2J"), std::string::npos) << m;
+  EXPECT_NE(error_of([] { make_env("ab\xff" "cd\xc3"); }).find("'ab?cd?'"), std::string::npos)
+      << "no byte of invalid UTF-8 reaches the message";
   EXPECT_EQ(m.find('\x1b'), std::string::npos) << m;
   EXPECT_NE(error_of([] { make_env("Pendulum-v1", EnvOptions::parse("", {"g=-1"})); }).find("g=-1: out of range"),
             std::string::npos)

@@ -131,6 +131,10 @@ def test_resume(launch, fleet, ddsrl, wait_for):
     assert r.summary["resumed_env_steps"] == int(float(rows[-1]["env_steps"])), r.summary
     own = (r.summary["env_steps"] - r.summary["resumed_env_steps"]) / r.summary["wall_seconds"]
     assert r.summary["steps_per_second"] == pytest.approx(own, rel=1e-6), r.summary
+    # Done (its budget spent, its target met): a resume more is refused, not a run of 0.02 s
+    # from an older row.
+    again = subprocess.run([ddsrl, "launch", "--resume", f.dir], capture_output=True, text=True, timeout=60)
+    assert again.returncode == 1 and "the run ended (its stop rule: " in again.stderr, (again.returncode, again.stderr)
     assert r.summary["policy_version"] > version_before, (version_before, r.summary["policy_version"])
     line = restored_lines(f.dir)
     assert line and "running as epoch 1" in line[-1], f"the learner restored its snapshot: {line}"

@@ -24,6 +24,17 @@ msg::Status status(const std::string& run, const std::string& role, std::uint32_
   return s;
 }
 
+TEST(FleetView, AResumedRunsStepsAreTheLaunchersWhole) {
+  // After `launch --resume` the actors count from 0; the launcher's Status has the run's steps.
+  FleetView v;
+  const auto t = Clock::now();
+  v.take(status("r", "actor", 0, 7, 1, 1000), t);
+  v.take(status("r", "launcher", 0, 3, 1, 51000), t);
+  EXPECT_EQ(v.snapshot(t)[0].env_steps, 51000);
+  v.take(status("r", "actor", 0, 7, 2, 60000), t);  // a launcher's heartbeat a moment behind
+  EXPECT_EQ(v.snapshot(t)[0].env_steps, 60000);
+}
+
 TEST(FleetView, AggregatesARunAndComputesRates) {
   FleetView v;
   const auto t0 = Clock::now();
