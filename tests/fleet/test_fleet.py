@@ -361,7 +361,9 @@ def test_a_run_ending_leaves_a_live_runs_ports(launch, ddsrl, domain):
         assert heard_keys(ddsrl, domain, f.run) == everyone
     g = launch("ends", "cartpole_dqn.yaml", "--actors", "1", "--set", "eval.every=0", "--set", "stop.env_steps=2000")
     code = g.finish(150)
-    assert code == 2, f"the short run on the same domain ran to its budget (exit {code}: {g.summary.get('reason')})"
+    # Its final evaluation may even reach the target (CI once saw DQN score 500 at 2,368 steps).
+    assert code in (0, 2) and g.summary.get("stop_reason") == "env_steps", \
+        f"the short run on the same domain ran to its budget (exit {code}: {g.summary.get('reason')})"
     assert f.proc.poll() is None, f"the live run goes on: {f.stderr()[-500:]}"
     for _ in range(2):
         assert heard_keys(ddsrl, domain, f.run) == everyone, "a later top hears the live run"
