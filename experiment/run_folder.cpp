@@ -158,8 +158,6 @@ void RunFolder::clear(const fs::path& dir) {
   }
 }
 
-std::map<std::string, double> last_metrics_row(const fs::path& dir) { return last_csv_row(dir, "metrics.csv"); }
-
 std::map<std::string, double> last_csv_row(const fs::path& dir, const std::string& file) {
   std::ifstream in(dir / file);
   std::string header, line, last;

@@ -140,10 +140,8 @@ class RunFolder {
   static void clear(const std::filesystem::path& dir);
 };
 
-// The last row of `dir`/metrics.csv by column name (empty when there is none): where a resumed
-// run continues its counts from.
-std::map<std::string, double> last_metrics_row(const std::filesystem::path& dir);
-// The same of any CSV file of the folder ("evaluations.csv").
+// The last row of `dir`/`file` ("metrics.csv", "evaluations.csv") by column name (empty when
+// there is none): where a resumed run continues its counts and clock from.
 std::map<std::string, double> last_csv_row(const std::filesystem::path& dir, const std::string& file);
 
 // "runs/<config stem>-<unix time>-<pid>": the default run folder and run name.

@@ -241,7 +241,7 @@ class Launcher {
     o_.config = (dir / "config.yaml").string();
     c_ = experiment::read_config(o_.config, {});
     folder_ = RunFolder::reopen(dir);
-    const auto last = experiment::last_metrics_row(dir);
+    const auto last = experiment::last_csv_row(dir, "metrics.csv");
     const auto value = [&](const char* name) { return last.count(name) ? last.at(name) : 0.0; };
     fleet_status_.continue_from(static_cast<std::uint64_t>(value("env_steps")), static_cast<std::uint64_t>(value("episodes")));
     // Its clock from the latest row of either file: a launch killed after an evaluation and

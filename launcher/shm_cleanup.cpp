@@ -49,11 +49,22 @@ int remove(const std::string& name) {
   return ::unlink((kShm / name).c_str()) == 0 ? 1 : 0;
 }
 
-// Removes a lock file nobody holds that was made over a second ago: a listener takes its
-// lock right after making the file, and one unlinked in between would lock a file nobody sees.
+// Seconds since the epoch, now and when a file was last modified (made, for a lock file).
+double now_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_REALTIME, &t);
+  return static_cast<double>(t.tv_sec) + t.tv_nsec * 1e-9;
+}
+double made_at(const struct stat& st) { return static_cast<double>(st.st_mtim.tv_sec) + st.st_mtim.tv_nsec * 1e-9; }
+
+// A listener takes its lock right after making the file; one unlinked in between would lock a
+// file nobody sees. Lock files younger than this are left for the next cleanup.
+constexpr double kSettle = 0.5;
+
+// Removes a lock file nobody holds that was made over kSettle ago.
 int remove_settled(const std::string& lock) {
   struct stat st {};
-  if (lstat((kShm / lock).c_str(), &st) != 0 || !S_ISREG(st.st_mode) || st.st_mtime > std::time(nullptr) - 1 ||
+  if (lstat((kShm / lock).c_str(), &st) != 0 || !S_ISREG(st.st_mode) || made_at(st) > now_seconds() - kSettle ||
       !lock_is_free(kShm / lock)) {
     return 0;
   }
@@ -104,14 +115,8 @@ Removal remove_if_unused(const std::string& name) {
 }
 
 int remove_unnamed_dead_segments(double since, const std::set<std::string>& named) {
-  // A live participant takes its lock right after making the file: one made in the last half
-  // second is looked at again once that old, and removed only if its lock is free then.
-  constexpr double kSettle = 0.5;
-  const auto now = [] {
-    timespec t{};
-    clock_gettime(CLOCK_REALTIME, &t);
-    return static_cast<double>(t.tv_sec) + t.tv_nsec * 1e-9;
-  };
+  // One made within kSettle is looked at again once that old, and removed only if its lock is
+  // free then.
   int removed = 0;
   std::vector<std::string> settling;
   double newest = 0;
@@ -128,9 +133,9 @@ int remove_unnamed_dead_segments(double since, const std::set<std::string>& name
     }
     struct stat st {};
     if (lstat(e.path().c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
-    const double made = static_cast<double>(st.st_mtim.tv_sec) + st.st_mtim.tv_nsec * 1e-9;
+    const double made = made_at(st);
     if (made < since || !lock_is_free(e.path())) continue;
-    if (made > now() - kSettle) {
+    if (made > now_seconds() - kSettle) {
       settling.push_back(lock);
       newest = std::max(newest, made);
     } else {
@@ -138,7 +143,7 @@ int remove_unnamed_dead_segments(double since, const std::set<std::string>& name
     }
   }
   if (settling.empty()) return removed;
-  const double wait = newest + kSettle - now();
+  const double wait = newest + kSettle - now_seconds();
   if (wait > 0) std::this_thread::sleep_for(std::chrono::duration<double>(std::min(wait, kSettle)));
   for (const std::string& lock : settling) {
     if (lock_is_free(kShm / lock)) take(lock);

@@ -183,10 +183,9 @@ SnapshotFile SnapshotFile::parse(std::vector<std::uint8_t> bytes, std::string fi
 
   // Trailer: magic, section count, file length, checksum. A cut one is named in the file's
   // bytes (a Reader counts from its section's start).
-  constexpr std::size_t kTrailerBytes = 8 + 4 + 8 + 4;
-  if (all.size() - at < kTrailerBytes) {
+  if (all.size() - at < kTrailerSize) {
     throw error("trailer", "truncated: it starts at byte " + std::to_string(at) + " and needs " +
-                               std::to_string(kTrailerBytes) + " bytes, the file ends " + std::to_string(all.size() - at) +
+                               std::to_string(kTrailerSize) + " bytes, the file ends " + std::to_string(all.size() - at) +
                                " bytes later (the file has " + std::to_string(all.size()) + ")");
   }
   Reader t(all.subspan(at), f.file_, "trailer");
