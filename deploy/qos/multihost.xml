@@ -218,10 +218,18 @@
 
     <!-- Status heartbeats (every process -> launcher): the newest few are enough.
          TRANSIENT_LOCAL: a launcher whose discovery of a process completes late still gets
-         its latest heartbeat (and sees "ready" at once). -->
+         its latest heartbeat (and sees "ready" at once).
+         ASYNCHRONOUS (here and on ddsrl.control.writer): a synchronous write sends on the
+         caller's thread, and Fast DDS's first send to the shared-memory port of a process that
+         died checks that port's health for healthy_check_timeout_ms (1 s) first. The launcher's
+         supervisor loop paid that second when an actor was SIGKILLed (its Roster went to the
+         dead actor's port) and Ctrl-C waited for it: fleet_evaluation-off-loop took 0.96 s to
+         obey in 3 of 35 runs under load, in none of 30 since. Status and Control are small
+         and rare; the participant's own thread sends them. -->
     <data_writer profile_name="ddsrl.status.writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
       <qos>
+        <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
@@ -247,6 +255,7 @@
     <data_writer profile_name="ddsrl.control.writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
       <qos>
+        <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
