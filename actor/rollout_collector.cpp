@@ -76,6 +76,9 @@ void RolloutCollector::collect(core::Rollout& out) {
     }
     normalizer.normalize(raw, obs_);
     out.obs.middleCols(t * k, k) = obs_;
+    // gSDE: new noise at the rollout's start and every sde_sample_freq steps (SB3's collect_rollouts).
+    const int every = policy_.spec().sde_sample_freq;
+    if (policy_.spec().sde && (t == 0 || (every > 0 && t % every == 0))) policy_.reset_noise(k, rng_);
     policy_.act(obs_, rng_, false, discrete_, continuous_, log_prob_, value_);
     out.log_prob.segment(t * k, k) = log_prob_;
     out.value.segment(t * k, k) = value_;

@@ -41,9 +41,10 @@ std::string ModelLayout::describe() const {
 std::unique_ptr<Model> load_model(const std::string& kind, io::Reader& in) {
   // One line per model kind: what a new kind of network adds here.
   if (kind == ActorCritic::kKind) return std::make_unique<ActorCritic>(ActorCritic::load(in));
+  if (kind == ActorCritic::kSdeKind) return std::make_unique<ActorCritic>(ActorCritic::load(in, true));
   if (kind == QNetwork::kKind) return std::make_unique<QNetwork>(QNetwork::load(in));
   if (kind == SquashedPolicy::kKind) return std::make_unique<SquashedPolicy>(SquashedPolicy::load(in));
-  in.fail("model kind", "unknown model kind '" + kind + "' (known: actor_critic, q, squashed)");
+  in.fail("model kind", "unknown model kind '" + kind + "' (known: actor_critic, actor_critic_sde, q, squashed)");
 }
 
 void write_model(io::Writer& out, const Model& model) {

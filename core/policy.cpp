@@ -26,7 +26,14 @@ std::vector<double> gains(std::size_t hidden_layers, double last) {
 
 const PolicySpec& checked(const PolicySpec& s) {
   if (s.obs_dim < 1 || s.action_dim < 1) throw std::invalid_argument("policy needs obs and action sizes");
+  if (s.sde && s.discrete) throw std::invalid_argument("policy.sde (gSDE) needs a box action space");
+  if (s.sde && s.hidden.empty()) throw std::invalid_argument("policy.sde (gSDE) needs a hidden layer: its features");
   return s;
+}
+
+Eigen::Index log_std_size(const PolicySpec& s) {
+  if (s.discrete) return 0;
+  return s.sde ? static_cast<Eigen::Index>(s.hidden.back()) * s.action_dim : s.action_dim;
 }
 
 }  // namespace
@@ -35,7 +42,7 @@ ActorCritic::ActorCritic(PolicySpec spec, std::uint64_t seed)
     : spec_(std::move(checked(spec))),
       pi_(mlp_spec(spec_, spec_.action_dim)),
       vf_(mlp_spec(spec_, 1)),
-      log_std_(Vector::Constant(spec_.discrete ? 0 : spec_.action_dim, spec_.init_log_std)),
+      log_std_(Vector::Constant(log_std_size(spec_), spec_.init_log_std)),
       normalizer_(spec_.normalize_obs ? ObsNormalizer(spec_.obs_dim) : ObsNormalizer()) {
   std::mt19937_64 rng(seed);
   pi_.init_orthogonal(rng, gains(spec_.hidden.size(), 0.01));
@@ -55,6 +62,16 @@ void ActorCritic::act(const Eigen::Ref<const Matrix>& obs, std::mt19937_64& rng,
       nn::categorical_sample<float>(logp_, rng, discrete);
     }
     log_prob = nn::categorical_log_prob<float>(logp_, discrete);
+  } else if (spec_.sde) {
+    const Matrix& phi = sde_phi(pi_cache_);
+    if (deterministic) {
+      continuous = out;
+    } else {
+      if (noise_.cols() != batch || noise_.rows() != log_std_.size()) reset_noise(batch, rng);
+      nn::sde_act<float>(out, phi, noise_, continuous);
+    }
+    nn::sde_std<float>(phi, sde_log_std(), std_);
+    log_prob = nn::gaussian_log_prob_std<float>(out, std_, continuous);
   } else {
     if (deterministic) {
       continuous = out;
@@ -64,6 +81,10 @@ void ActorCritic::act(const Eigen::Ref<const Matrix>& obs, std::mt19937_64& rng,
     log_prob = nn::gaussian_log_prob<float>(out, log_std_, continuous);
   }
   value(obs, value_out);
+}
+
+void ActorCritic::reset_noise(Eigen::Index batch, std::mt19937_64& rng) {
+  if (spec_.sde) nn::sde_sample_noise<float>(sde_log_std(), batch, rng, noise_);
 }
 
 ActorCritic::ActorCritic(PolicySpec spec, nn::Mlp<float> pi, nn::Mlp<float> vf, Vector log_std, ObsNormalizer normalizer)
@@ -81,8 +102,9 @@ void ActorCritic::save(io::Writer& out) const {
   normalizer_.save(out);
 }
 
-ActorCritic ActorCritic::load(io::Reader& in) {
+ActorCritic ActorCritic::load(io::Reader& in, bool sde) {
   PolicySpec spec;
+  spec.sde = sde;
   spec.discrete = in.boolean("actor-critic discrete");
   nn::Mlp<float> pi = nn::Mlp<float>::load(in);
   nn::Mlp<float> vf = nn::Mlp<float>::load(in);
@@ -99,9 +121,16 @@ ActorCritic ActorCritic::load(io::Reader& in) {
       pi.spec().output != nn::Activation::kIdentity || vf.spec().output != nn::Activation::kIdentity) {
     in.fail("actor-critic", "the value network does not fit the policy network (sizes or activations)");
   }
-  if (log_std.size() != (spec.discrete ? 0u : static_cast<std::size_t>(spec.action_dim))) {
-    in.fail("actor-critic log_std", std::to_string(log_std.size()) + " values for a " +
-                                        (spec.discrete ? "discrete policy (none)" : "box of " + std::to_string(spec.action_dim)));
+  if (sde && (spec.discrete || spec.hidden.empty())) {
+    in.fail("actor-critic", std::string("a gSDE policy ") + (spec.discrete ? "of discrete actions" : "without a hidden layer"));
+  }
+  if (log_std.size() != static_cast<std::size_t>(log_std_size(spec))) {
+    in.fail("actor-critic log_std",
+            std::to_string(log_std.size()) + " values for a " +
+                (spec.discrete ? "discrete policy (none)"
+                 : sde ? "gSDE policy of " + std::to_string(spec.hidden.back()) + " features x " +
+                             std::to_string(spec.action_dim) + " actions"
+                       : "box of " + std::to_string(spec.action_dim)));
   }
   for (float v : log_std) {
     if (!std::isfinite(v)) in.fail("actor-critic log_std", "NaN or infinite");
@@ -127,7 +156,7 @@ std::vector<int> sizes_of(const nn::Mlp<float>& net) { return net.spec().sizes; 
 
 ModelLayout ActorCritic::layout() const {
   ModelLayout l;
-  l.kind = kKind;
+  l.kind = spec_.sde ? kSdeKind : kKind;
   l.obs_dim = spec_.obs_dim;
   l.action_dim = spec_.action_dim;
   l.discrete = spec_.discrete;

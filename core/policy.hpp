@@ -1,11 +1,14 @@
 // The actor-critic network pair that actors run and policy-gradient learners train: a policy
-// MLP (logits for a discrete action space, the mean of a diagonal Gaussian with a
-// state-independent log std for a box) and a separate value MLP.
+// MLP (logits for a discrete action space, the mean of a diagonal Gaussian for a box) and a
+// separate value MLP. The Gaussian's log std is state-independent (one per action dimension),
+// or with spec.sde the H x A matrix of gSDE (core/nn/distributions.hpp), H the width of the
+// policy's last hidden layer, whose noise act() draws per environment and holds until
+// reset_noise().
 //
 // Batches are column-major, one observation per column. Not thread-safe: act() and value()
-// use internal caches. As a core::Model (kind "actor_critic") its weights are the policy
-// network's, then the value network's, then log_std; its evaluation policy is the mode of the
-// action distribution on normalized observations.
+// use internal caches. As a core::Model (kind "actor_critic", or "actor_critic_sde") its
+// weights are the policy network's, then the value network's, then log_std; its evaluation
+// policy is the mode of the action distribution on normalized observations.
 #pragma once
 
 #include <Eigen/Core>
@@ -28,11 +31,17 @@ struct PolicySpec {
   nn::Activation activation = nn::Activation::kTanh;
   float init_log_std = 0.0f;
   bool normalize_obs = false;  // keep running observation statistics (see ObsNormalizer)
+  // gSDE (policy.sde): box actions only, at least one hidden layer. The noise is drawn anew
+  // every sde_sample_freq steps of a rollout, and at each rollout's start (-1: only there);
+  // Stable-Baselines3's use_sde and sde_sample_freq.
+  bool sde = false;
+  int sde_sample_freq = -1;
 };
 
 class ActorCritic final : public Model {
  public:
   static constexpr const char* kKind = "actor_critic";
+  static constexpr const char* kSdeKind = "actor_critic_sde";
 
   using Matrix = Eigen::MatrixXf;
   using Vector = Eigen::VectorXf;
@@ -45,8 +54,17 @@ class ActorCritic final : public Model {
   nn::Mlp<float>& policy() { return pi_; }
   const nn::Mlp<float>& policy() const { return pi_; }
   nn::Mlp<float>& value_net() { return vf_; }
+  // The Gaussian's log std: A values, or (sde) the H x A matrix column-major.
   Vector& log_std() { return log_std_; }
   const Vector& log_std() const { return log_std_; }
+  // gSDE: H, the features' width (0 without sde); L as an H x A matrix; the features of the batch
+  // last run through the policy network with `cache` (its last hidden layer, H x B).
+  int sde_features() const { return spec_.sde ? spec_.hidden.back() : 0; }
+  Eigen::Map<const Matrix> sde_log_std() const { return {log_std_.data(), sde_features(), spec_.action_dim}; }
+  static const Matrix& sde_phi(const nn::Mlp<float>::Cache& cache) { return cache.a[cache.a.size() - 2]; }
+  // Draws new exploration noise for `batch` environments (sde only; act() draws it itself when
+  // the batch size changed).
+  void reset_noise(Eigen::Index batch, std::mt19937_64& rng);
 
   // The observation statistics (disabled unless spec.normalize_obs). Actors update them with
   // raw observations and pass normalize()d ones to act(); so do evaluations, without updating.
@@ -62,10 +80,10 @@ class ActorCritic final : public Model {
   void value(const Eigen::Ref<const Matrix>& obs, Vector& out);
 
   // Exactly: bool discrete, the policy network, the value network, floats log_std (empty for
-  // a discrete policy), the observation statistics. load() throws io::FormatError on
-  // malformed data or parts that do not fit together.
+  // a discrete policy), the observation statistics. load() (kind kSdeKind: `sde`) throws
+  // io::FormatError on malformed data or parts that do not fit together.
   void save(io::Writer& out) const override;
-  static ActorCritic load(io::Reader& in);
+  static ActorCritic load(io::Reader& in, bool sde = false);
 
   // core::Model.
   ModelLayout layout() const override;
@@ -85,7 +103,8 @@ class ActorCritic final : public Model {
   Vector log_std_;
   ObsNormalizer normalizer_;
   nn::Mlp<float>::Cache pi_cache_, vf_cache_;
-  Matrix logp_;
+  Matrix logp_, std_;
+  Matrix noise_;  // gSDE: one H x A noise matrix per environment, a column each
 };
 
 }  // namespace ddsrl::core

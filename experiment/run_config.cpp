@@ -38,6 +38,12 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   c.policy.activation = core::nn::activation_from_string(policy.choice("activation", d.activation, {"tanh", "relu"}));
   c.policy.init_log_std = static_cast<float>(policy.number("init_log_std", 0.0, -20, 5));
   c.policy.normalize_obs = policy.flag("normalize_obs", false);
+  c.policy.sde = policy.flag("sde", false);
+  c.policy.sde_sample_freq = static_cast<int>(policy.integer("sde_sample_freq", -1, -1, 1 << 30));
+  if (c.policy.sde_sample_freq == 0) {
+    throw core::ConfigError(c.path + ": policy.sde_sample_freq is 0: steps between noise draws (>= 1), or -1 for "
+                            "once a rollout");
+  }
   c.normalize_reward = policy.flag("normalize_reward", false);
 
   // Every algorithm's section is read, so that each is checked whichever the run uses (a
@@ -45,6 +51,10 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   for (const learner::AlgorithmEntry& e : learner::algorithms()) {
     std::unique_ptr<learner::Algorithm> a = e.configure(root.child(e.name));
     if (e.name == c.algorithm_name) c.algorithm = std::move(a);
+  }
+  if (c.policy.sde && !c.algorithm->supports_sde()) {
+    throw core::ConfigError(c.path + ": policy.sde: gSDE exploration is built for ppo (without ppo.vtrace) only, not " +
+                            c.algorithm_name + (c.algorithm_name == "ppo" ? " with ppo.vtrace" : ""));
   }
   // A section in the file may wait for another algorithm; one set on the command line is meant
   // for this run, and silently unused it would be a mistake nobody sees.

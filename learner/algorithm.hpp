@@ -48,6 +48,8 @@ class Algorithm {
   // Why the algorithm cannot run `problem` ("algorithm dqn needs a discrete action space"),
   // or "" when it can.
   virtual std::string unsuitable(const Problem&) const { return ""; }
+  // Whether its learner trains a gSDE policy (policy.sde); the run's config is refused otherwise.
+  virtual bool supports_sde() const { return false; }
 
   // The model, initialized from `seed`. Throws std::invalid_argument naming the config key
   // when the problem and the config do not fit (e.g. dqn.scale_obs on an unbounded box).

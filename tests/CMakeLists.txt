@@ -44,6 +44,7 @@ ddsrl_test(continuous_explorer_test SOURCES actor/continuous_explorer_test.cpp L
 # The imitation behaviour: expert labels, what is executed per method (bc, dagger, dart).
 ddsrl_test(imitation_collector_test SOURCES actor/imitation_collector_test.cpp LIBS ddsrl_actor)
 ddsrl_test(trpo_test SOURCES learner/trpo_test.cpp LIBS ddsrl_learner ddsrl_actor)
+ddsrl_test(sde_test SOURCES learner/sde_test.cpp LIBS ddsrl_learner ddsrl_actor)
 # Data-parallel learners: two on halves make one learner's updates on the whole (DQN, PPO).
 ddsrl_test(gradient_sync_test SOURCES learner/gradient_sync_test.cpp LIBS ddsrl_learner_node ddsrl_actor)
 target_compile_definitions(gradient_sync_test PRIVATE DDSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -281,6 +282,7 @@ endforeach()
 # running the default fleet with the build and source trees hidden.
 ddsrl_pytest(fleet_top fleet/test_top.py "" 230 DOMAIN 115)
 ddsrl_pytest(fleet_ended_listeners fleet/test_fleet.py "test_a_run_ending_leaves_a_live_runs_ports" 270 DOMAIN 182)
+ddsrl_pytest(fleet_learn-ppo-sde fleet/test_fleet.py "test_learn_ppo_sde" 330 DOMAIN 183)
 ddsrl_pytest(install fleet/test_install.py "" 310 DOMAIN 180)
 
 # DDS Security (tests/fleet/test_security.py): a secured fleet against impostors on its domain,

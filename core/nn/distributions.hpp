@@ -1,6 +1,6 @@
 // Policy heads over batches (one sample per column): a categorical distribution from logits,
-// a diagonal Gaussian with a state-independent log standard deviation, and the tanh-squashed
-// Gaussian of SAC. Each function states what it computes; gradients are with respect to the
+// a diagonal Gaussian with a state-independent log standard deviation or (gSDE) one per state,
+// and the tanh-squashed Gaussian of SAC. Each function states what it computes; gradients are with respect to the
 // head's inputs (logits, mean, log_std), for the learners to pass back through the network. Templated on the scalar so the
 // tests can check them in double. Pure functions: thread-safe.
 #pragma once
@@ -140,6 +140,106 @@ void gaussian_sample(const Mat<Scalar>& mean, const Vec<Scalar>& log_std, std::m
     for (Eigen::Index i = 0; i < mean.rows(); ++i) {
       out(i, b) = mean(i, b) + std::exp(log_std[i]) * static_cast<Scalar>(normal(rng));
     }
+  }
+}
+
+// ---- Diagonal Gaussian with a standard deviation per state; mean and std A x B. ----
+// What generalized state-dependent exploration (gSDE) acts with; the functions above are the
+// special case of one std for every state.
+
+template <class Scalar>
+Vec<Scalar> gaussian_log_prob_std(const Mat<Scalar>& mean, const Mat<Scalar>& std, const Mat<Scalar>& actions) {
+  const Scalar half_log_2pi = Scalar(0.5 * std::log(2 * std::numbers::pi));
+  const auto z = (actions - mean).array() / std.array();
+  Vec<Scalar> out = (-Scalar(0.5) * z.square().colwise().sum() - std.array().log().colwise().sum()).transpose();
+  out.array() -= half_log_2pi * Scalar(mean.rows());
+  return out;
+}
+
+// sum_j (log std_j + 0.5 log(2 pi e)) per column.
+template <class Scalar>
+Vec<Scalar> gaussian_entropy_std(const Mat<Scalar>& std) {
+  return (std.array().log().colwise().sum().transpose() +
+          Scalar(0.5 * std::log(2 * std::numbers::pi * std::numbers::e)) * Scalar(std.rows()))
+      .matrix();
+}
+
+// d/dmean and d/dlog(std) (both A x B) of sum_b w_b log pi(a_b | s_b).
+template <class Scalar>
+void gaussian_grad_std(const Mat<Scalar>& mean, const Mat<Scalar>& std, const Mat<Scalar>& actions, const Vec<Scalar>& w,
+                       Mat<Scalar>& dmean, Mat<Scalar>& dlog_std) {
+  const Mat<Scalar> z = ((actions - mean).array() / std.array()).matrix();
+  dmean = (z.array() / std.array()).rowwise() * w.transpose().array();
+  dlog_std = (z.array().square() - Scalar(1)).rowwise() * w.transpose().array();
+}
+
+// KL(old || new) per column.
+template <class Scalar>
+Vec<Scalar> gaussian_kl_std(const Mat<Scalar>& mean_old, const Mat<Scalar>& std_old, const Mat<Scalar>& mean_new,
+                            const Mat<Scalar>& std_new) {
+  const auto var_new = std_new.array().square();
+  return ((std_new.array() / std_old.array()).log() +
+          (std_old.array().square() + (mean_old - mean_new).array().square()) / (2 * var_new) - Scalar(0.5))
+      .colwise()
+      .sum()
+      .transpose();
+}
+
+// ---- gSDE (Raffin, Kober and Stulp, 2022): exploration noise linear in the policy's features. ----
+// The features phi (H x B) are the policy network's last hidden layer, held constant (SB3's
+// learn_features=False); the parameters are a log std matrix L (H x A). A noise matrix
+// E ~ N(0, exp(L)^2) is drawn now and then and the action is mean + E^T phi, so the noise
+// changes smoothly with the state between draws. Its distribution given the state is the
+// diagonal Gaussian of std_j = sqrt(sum_i phi_i^2 exp(2 L_ij) + kSdeEpsilon), which the
+// learners train (Stable-Baselines3's StateDependentNoiseDistribution, full_std, epsilon 1e-6).
+
+inline constexpr double kSdeEpsilon = 1e-6;
+
+// std (A x B) from phi (H x B) and L (H x A).
+template <class Scalar>
+void sde_std(const Mat<Scalar>& phi, const Eigen::Ref<const Mat<Scalar>>& log_std, Mat<Scalar>& std) {
+  std.noalias() = (2 * log_std.array()).exp().matrix().transpose() * phi.array().square().matrix();
+  std = (std.array() + Scalar(kSdeEpsilon)).sqrt();
+}
+
+// Chains d/dlog(std) (A x B) back to L: dL_ij = exp(2 L_ij) sum_b phi_ib^2 dlog_std_jb / std_jb^2.
+template <class Scalar>
+void sde_log_std_backward(const Mat<Scalar>& phi, const Eigen::Ref<const Mat<Scalar>>& log_std, const Mat<Scalar>& std,
+                          const Mat<Scalar>& dlog_std, Eigen::Ref<Mat<Scalar>> dL) {
+  const Mat<Scalar> scaled = (dlog_std.array() / std.array().square()).matrix();
+  dL.noalias() = phi.array().square().matrix() * scaled.transpose();
+  dL.array() *= (2 * log_std.array()).exp();
+}
+
+// The forward: the change of log(std) (A x B) along a direction V (H x A) of L.
+template <class Scalar>
+void sde_log_std_jvp(const Mat<Scalar>& phi, const Eigen::Ref<const Mat<Scalar>>& log_std, const Mat<Scalar>& std,
+                     const Eigen::Ref<const Mat<Scalar>>& v, Mat<Scalar>& out) {
+  out.noalias() = (v.array() * (2 * log_std.array()).exp()).matrix().transpose() * phi.array().square().matrix();
+  out.array() /= std.array().square();
+}
+
+// Draws each column of `noise` (H*A x batch) as an H x A matrix (column-major) of N(0, exp(L)^2).
+template <class Scalar>
+void sde_sample_noise(const Eigen::Ref<const Mat<Scalar>>& log_std, Eigen::Index batch, std::mt19937_64& rng,
+                      Mat<Scalar>& noise) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  noise.resize(log_std.size(), batch);
+  for (Eigen::Index b = 0; b < batch; ++b) {
+    for (Eigen::Index k = 0; k < log_std.size(); ++k) {
+      noise(k, b) = std::exp(log_std.data()[k]) * static_cast<Scalar>(normal(rng));
+    }
+  }
+}
+
+// The actions mean + E_b^T phi_b, E_b column b of `noise` as an H x A matrix.
+template <class Scalar>
+void sde_act(const Mat<Scalar>& mean, const Mat<Scalar>& phi, const Mat<Scalar>& noise, Mat<Scalar>& out) {
+  const Eigen::Index h = phi.rows(), a = mean.rows();
+  out = mean;
+  for (Eigen::Index b = 0; b < mean.cols(); ++b) {
+    const Eigen::Map<const Mat<Scalar>> e(noise.col(b).data(), h, a);
+    out.col(b).noalias() += e.transpose() * phi.col(b);
   }
 }
 

@@ -206,7 +206,13 @@ def test_presets_by_name_and_config_errors(run, tmp_path):
     # Set for the run, but the run's algorithm is another: unused, and said so.
     (["sac.action_bias=false"], "(--set sac.action_bias): this run's algorithm is ppo, so the sac section is not used"),
     (["sac.action_bias=false", "algorithm=td3"], "this run's algorithm is td3, so the sac section is not used"),
-], ids=["bad-value", "inside-a-set-mapping", "unknown-key", "other-algorithm", "other-algorithm-after-switch"])
+    # gSDE: for ppo's box policies only, and a draw every n >= 1 steps (or -1).
+    (["policy.sde=true"], "policy.sde (gSDE) needs a box action space (CartPole-v1)"),
+    (["policy.sde=true", "algorithm=a2c"], "policy.sde: gSDE exploration is built for ppo (without ppo.vtrace) only, not a2c"),
+    (["policy.sde=true", "ppo.vtrace=true"], "built for ppo (without ppo.vtrace) only, not ppo with ppo.vtrace"),
+    (["policy.sde_sample_freq=0"], "policy.sde_sample_freq is 0: steps between noise draws"),
+], ids=["bad-value", "inside-a-set-mapping", "unknown-key", "other-algorithm", "other-algorithm-after-switch",
+        "sde-discrete", "sde-other-algorithm", "sde-vtrace", "sde-freq-0"])
 def test_set_errors_name_the_override(run, tmp_path, preset, sets, expected):
     r = run(["train", preset, "--run-dir", str(tmp_path / "x"), *[a for s in sets for a in ("--set", s)]])
     assert r.returncode != 0 and expected in r.stderr, r.stderr[-500:]

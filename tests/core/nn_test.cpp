@@ -212,6 +212,87 @@ TEST(Distributions, GaussianGradientsMatchFiniteDifferences) {
   EXPECT_GT(gaussian_kl<double>(mean, log_std, actions, VecD::Constant(2, 0.1)).minCoeff(), 0.0);
 }
 
+// gSDE: log pi and the entropy of the per-state Gaussian, through std = sqrt(exp(2L)^T phi^2 +
+// eps), against finite differences in the mean and in every entry of L; the jvp against the
+// same differences of log std; the KL against its closed form's properties.
+TEST(Distributions, SdeGradientsMatchFiniteDifferences) {
+  const int h = 3, a = 2, b = 5;
+  const MatD phi = random_matrix(h, b, 20).array().tanh().matrix(), mean = random_matrix(a, b, 21),
+             actions = random_matrix(a, b, 22);
+  const MatD log_std = 0.3 * random_matrix(h, a, 23);
+  const VecD w = random_matrix(b, 1, 24), c = random_matrix(b, 1, 25);
+  auto std_of = [&](const MatD& L) {
+    MatD s;
+    sde_std<double>(phi, L, s);
+    return s;
+  };
+  // sum_b w_b log pi(a_b) + c_b H_b.
+  auto objective = [&](const MatD& m, const MatD& L) {
+    const MatD s = std_of(L);
+    return (w.array() * gaussian_log_prob_std<double>(m, s, actions).array()).sum() +
+           (c.array() * gaussian_entropy_std<double>(s).array()).sum();
+  };
+  const MatD s = std_of(log_std);
+  for (int j = 0; j < a; ++j) {
+    for (int k = 0; k < b; ++k) {
+      const double expected = std::sqrt((phi.col(k).array().square() * (2 * log_std.col(j).array()).exp()).sum() + kSdeEpsilon);
+      EXPECT_NEAR(s(j, k), expected, 1e-12);
+    }
+  }
+  MatD dmean, dlog_sigma, dL(h, a);
+  gaussian_grad_std<double>(mean, s, actions, w, dmean, dlog_sigma);
+  dlog_sigma.array().rowwise() += c.transpose().array();  // dH_b/dlog std_jb = 1
+  sde_log_std_backward<double>(phi, log_std, s, dlog_sigma, dL);
+  for (Eigen::Index i = 0; i < mean.size(); ++i) {
+    MatD up = mean, down = mean;
+    up.data()[i] += 1e-6;
+    down.data()[i] -= 1e-6;
+    EXPECT_NEAR(dmean.data()[i], (objective(up, log_std) - objective(down, log_std)) / 2e-6, 1e-6);
+  }
+  const MatD v = random_matrix(h, a, 26);
+  MatD jv;
+  sde_log_std_jvp<double>(phi, log_std, s, v, jv);
+  const MatD log_s_up = std_of(log_std + 1e-6 * v).array().log(), log_s_down = std_of(log_std - 1e-6 * v).array().log();
+  EXPECT_LT((jv - (log_s_up - log_s_down) / 2e-6).cwiseAbs().maxCoeff(), 1e-6);
+  for (Eigen::Index i = 0; i < log_std.size(); ++i) {
+    MatD up = log_std, down = log_std;
+    up.data()[i] += 1e-6;
+    down.data()[i] -= 1e-6;
+    EXPECT_NEAR(dL.data()[i], (objective(mean, up) - objective(mean, down)) / 2e-6, 1e-6) << "L entry " << i;
+  }
+  // One std for every state is the plain Gaussian's special case.
+  const MatD same = MatD::Constant(a, b, std::exp(-0.3));
+  EXPECT_LT((gaussian_log_prob_std<double>(mean, same, actions) -
+             gaussian_log_prob<double>(mean, VecD::Constant(a, -0.3), actions)).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_NEAR(gaussian_kl_std<double>(mean, s, mean, s).cwiseAbs().maxCoeff(), 0.0, 1e-12);
+  EXPECT_LT((gaussian_kl_std<double>(mean, same, actions, same) -
+             gaussian_kl<double>(mean, VecD::Constant(a, -0.3), actions, VecD::Constant(a, -0.3))).cwiseAbs().maxCoeff(),
+            1e-12);
+  EXPECT_GT(gaussian_kl_std<double>(mean, s, actions, 2 * s).minCoeff(), 0.0);
+}
+
+// The noise E^T phi that sde_act adds has, over many draws of E, the std that sde_std states.
+TEST(Distributions, SdeNoiseHasTheStatedStd) {
+  const int h = 4, a = 2, draws = 40000;
+  const MatD phi = random_matrix(h, 1, 30).array().tanh().matrix(), log_std = 0.4 * random_matrix(h, a, 31);
+  MatD s;
+  sde_std<double>(phi, log_std, s);
+  std::mt19937_64 rng(32);
+  Eigen::Array2d sum = Eigen::Array2d::Zero(), sq = Eigen::Array2d::Zero();
+  MatD noise, act;
+  for (int k = 0; k < draws; ++k) {
+    sde_sample_noise<double>(log_std, 1, rng, noise);
+    sde_act<double>(MatD::Zero(a, 1), phi, noise, act);
+    sum += act.col(0).array();
+    sq += act.col(0).array().square();
+  }
+  for (int j = 0; j < a; ++j) {
+    const double mean = sum[j] / draws, var = sq[j] / draws - mean * mean;
+    EXPECT_NEAR(mean, 0.0, 4 * s(j, 0) / std::sqrt(draws));
+    EXPECT_NEAR(std::sqrt(var), s(j, 0), 0.02 * s(j, 0)) << "action dimension " << j;
+  }
+}
+
 TEST(Distributions, SquashedGaussianGradientsMatchFiniteDifferences) {
   // Head rows: 2 means, 2 log stds (inside the clamp); a loss of the action and the log-prob.
   MatD head = random_matrix(4, 5, 30);

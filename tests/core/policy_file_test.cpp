@@ -111,20 +111,29 @@ TEST(PolicyFile, RoundTripsEveryModelExactly) {
   qs.obs_scale = {0.5f, 1.0f, 2.0f};
   qs.obs_offset = {0.0f, -1.0f, 0.25f};
   QNetwork q(qs, 9);
+  PolicySpec sde = box;
+  sde.hidden = {8, 5};
+  sde.sde = true;
+  ActorCritic gsde(sde, 10);
+  ASSERT_EQ(gsde.log_std().size(), 5 * 2);
+  gsde.log_std() = Eigen::VectorXf::LinSpaced(10, -1.0f, 0.5f);
 
-  for (Model* model : std::vector<Model*>{&ac, &discrete, &q}) {
+  for (Model* model : std::vector<Model*>{&ac, &discrete, &q, &gsde}) {
     const std::string path = (dir / "policy.bin").string();
     write_policy_file(path, {{"env", "Test-v0"}, {"seed", 3}}, *model);
     PolicyFile back = read_policy_file(path);
     EXPECT_EQ(back.metadata.at("env"), "Test-v0");
     EXPECT_EQ(back.metadata.at("model"), model->layout().kind);
     expect_same_policy(*model, *back.model, 3);
-    if (model == &ac) {
+    if (model == &ac || model == &gsde) {
       auto* restored = dynamic_cast<ActorCritic*>(back.model.get());
       ASSERT_NE(restored, nullptr);
-      EXPECT_EQ(restored->normalizer().count(), ac.normalizer().count());
-      EXPECT_EQ(restored->normalizer().mean(), ac.normalizer().mean());
-      EXPECT_EQ(restored->log_std(), ac.log_std());
+      const auto& saved = dynamic_cast<ActorCritic&>(*model);
+      EXPECT_EQ(restored->normalizer().count(), saved.normalizer().count());
+      EXPECT_EQ(restored->normalizer().mean(), saved.normalizer().mean());
+      EXPECT_EQ(restored->log_std(), saved.log_std());
+      EXPECT_EQ(restored->spec().sde, model == &gsde);
+      EXPECT_EQ(restored->layout().hash(), model->layout().hash());
     }
   }
   fs::remove_all(dir);
@@ -238,6 +247,17 @@ TEST(PolicyFile, OtherHostileContent) {
   const auto mismatch = crafted("q", [&](io::Writer& m) { q.save(m); }, "actor_critic");
   EXPECT_NE(message_of([&] { decode_policy_file(mismatch, "k"); }).find("not the kind of the model section"),
             std::string::npos);
+  // A plain actor-critic's payload under the gSDE kind: its log std has A values, not H x A.
+  PolicySpec plain;
+  plain.obs_dim = 3;
+  plain.discrete = false;
+  plain.action_dim = 2;
+  plain.hidden = {8, 6};
+  const ActorCritic ac(plain, 4);
+  const auto not_sde = crafted("actor_critic_sde", [&](io::Writer& m) { ac.save(m); });
+  EXPECT_NE(message_of([&] { decode_policy_file(not_sde, "g"); }).find("2 values for a gSDE policy of 6 features x 2 actions"),
+            std::string::npos)
+      << message_of([&] { decode_policy_file(not_sde, "g"); });
   const auto unknown = crafted("transformer", [](io::Writer&) {});
   EXPECT_NE(message_of([&] { decode_policy_file(unknown, "t"); }).find("unknown model kind 'transformer'"),
             std::string::npos);

@@ -85,6 +85,28 @@ def test_learn_sac(launch, ddsrl):
 
 
 @pytest.mark.timeout(300)
+def test_learn_ppo_sde(launch, ddsrl):
+    # gSDE through the fleet: the learner's actor_critic_sde weights fit the actors' model (the
+    # kind is part of the layout both sides check), the actors draw and hold the noise, and PPO
+    # learns Pendulum in its 100k steps (a random policy scores about -1200; this setting got
+    # -128 to -206 over 20 episodes on seeds 11-15 in one process).
+    f = launch("learn-sde", "pendulum_ppo_100k.yaml", "--actors", "2", "--set", "policy.sde=true",
+               "--set", "policy.sde_sample_freq=8", "--set", "policy.init_log_std=-0.5")
+    code = f.finish(240)
+    print(json.dumps(f.summary))
+    assert code == 0, f"launch exits 0 (got {code}: {f.summary.get('reason')})"
+    assert f.summary.get("env_steps", 0) >= 100000, f"the whole budget: {f.summary.get('env_steps')}"
+    assert f.summary.get("eval_mean", -1e9) >= -400, f"evaluation {f.summary.get('eval_mean')} learned"
+    policy = os.path.join(f.dir, "policy.bin")
+    with open(policy, "rb") as file:
+        assert b'"model":"actor_critic_sde"' in file.read(), "the saved policy is a gSDE actor-critic"
+    evaluation = subprocess.run([ddsrl, "eval", policy, "--json"], capture_output=True, text=True, timeout=120)
+    assert evaluation.stdout.strip(), f"ddsrl eval of the saved policy printed nothing: {evaluation.stderr[-300:]}"
+    again = json.loads(evaluation.stdout.strip().splitlines()[-1])
+    assert again["eval_mean"] >= -400, f"ddsrl eval of the saved policy: {again['eval_mean']}"
+
+
+@pytest.mark.timeout(300)
 def test_isolation(launch):
     # Same domain on purpose: only the partition keeps them apart.
     a = launch("iso-a", "cartpole_dqn.yaml", "--actors", "2", "--set", "seed=1")

@@ -124,6 +124,8 @@ std::vector<std::vector<std::uint8_t>> seeds(const char* target) {
     q.obs_scale = {1, 2, 3};
     q.obs_offset = {0, 0, 1};
     out.push_back(core::encode_policy_file({{"env", "x"}}, core::QNetwork(q, 2)));
+    spec.sde = true;  // kind actor_critic_sde: a 5 x 2 log std matrix
+    out.push_back(core::encode_policy_file({{"env", "x"}}, core::ActorCritic(spec, 3)));
   } else if (t == "snapshot_file") {
     for (const char* sampler : {"uniform", "prioritized", "fifo"}) {
       replay::TableOptions o;
