@@ -150,11 +150,21 @@ def test_a_killed_bench_leaves_nothing_that_clean_does_not_remove(ddsrl, domain)
     # it (Fast DDS's lock test), so the first clean may leave one a writer still held.
     c = subprocess.run([ddsrl, "clean"], capture_output=True, text=True, timeout=60)
     assert c.returncode == 0, c.stderr
+    removed = re.search(r"removed (\d+) Fast DDS files and (\d+) benchmark folders", c.stdout)
+    assert removed, c.stdout
+    if f"bench-transport-{p.pid}" in c.stdout:  # this clean took the dead run: it names and counts it
+        assert int(removed.group(1)) >= 1 and int(removed.group(2)) >= 1, c.stdout
+    else:
+        # Another cleaner claimed it first: every launcher starting meanwhile (a concurrent
+        # test's) cleans dead runs too, and a run is cleaned by one cleaner only. What it must
+        # remove is gone once it finished.
+        print(f"the dead bench was cleaned by another cleaner; this clean printed: {c.stdout.strip()}")
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and (os.path.exists(scratch) or any(
+                n.startswith(f"bench-transport-{p.pid}.json") for n in os.listdir("/dev/shm/ddsrl-runs"))):
+            time.sleep(0.05)
     assert not os.path.exists(scratch), f"ddsrl clean removed the dead bench's folder: {c.stdout}"
     assert not os.path.exists(entry), "and its entry"
-    removed = re.search(r"removed (\d+) Fast DDS files and (\d+) benchmark folders", c.stdout)
-    assert removed and int(removed.group(1)) >= 1 and int(removed.group(2)) >= 1, c.stdout
-    assert f"bench-transport-{p.pid}" in c.stdout, f"the dead run is named: {c.stdout}"
     # Every segment its processes held is gone, those it had not recorded yet too (a writer
     # started in the last second before the kill; launcher/shm_cleanup.hpp).
     participants = {n for n in held if not n.startswith("fastrtps_port")}

@@ -99,6 +99,52 @@ TEST(RunRegistry, OnlyABenchFolderWhoseOwnerIsGoneIsRemoved) {
   fs::remove_all(target);
 }
 
+// A cleaner claims a dead run by renaming its entry: a run another live cleaner claimed is
+// left to it, one a dead cleaner claimed is finished, and cleaners racing clean, count and name
+// each run once.
+TEST(RunRegistry, EachDeadRunIsCleanedByOneCleaner) {
+  Registry r;
+  r.dead_entry("claimed-live", "[]", "");
+  fs::rename(r.dir / "claimed-live.json", r.dir / ("claimed-live.json.cleaning-" + std::to_string(getpid())));
+  // A pid nobody has: a child that exited.
+  const pid_t gone = fork();
+  if (gone == 0) _exit(0);
+  waitpid(gone, nullptr, 0);
+  r.dead_entry("claimed-dead", "[]", "");
+  fs::rename(r.dir / "claimed-dead.json", r.dir / ("claimed-dead.json.cleaning-" + std::to_string(gone)));
+  RunRegistry::Cleaned c = RunRegistry(r.dir.string()).clean_dead_runs();
+  EXPECT_EQ(c.runs, std::vector<std::string>{"claimed-dead"}) << "the dead cleaner's run is finished, the live one's left";
+  EXPECT_TRUE(fs::exists(r.dir / ("claimed-live.json.cleaning-" + std::to_string(getpid()))));
+  EXPECT_FALSE(fs::exists(r.dir / ("claimed-dead.json.cleaning-" + std::to_string(gone))));
+  fs::remove(r.dir / ("claimed-live.json.cleaning-" + std::to_string(getpid())));
+
+  // Racing: 4 cleaners in threads over 200 dead runs, each with a scratch folder to remove.
+  std::vector<std::string> folders;
+  for (int i = 0; i < 200; ++i) {
+    folders.push_back(make_scratch());
+    std::ofstream(folders.back() + "/.owner") << "1 12345\n";
+    r.dead_entry("race-" + std::to_string(i), "[]", folders.back());
+  }
+  std::vector<RunRegistry::Cleaned> results(4);
+  std::vector<std::thread> cleaners;
+  for (auto& result : results) {
+    cleaners.emplace_back([&r, &result] { result = RunRegistry(r.dir.string()).clean_dead_runs(); });
+  }
+  for (auto& t : cleaners) t.join();
+  std::vector<std::string> named;
+  int removed = 0;
+  for (const auto& result : results) {
+    named.insert(named.end(), result.runs.begin(), result.runs.end());
+    removed += result.scratch_folders;
+  }
+  std::sort(named.begin(), named.end());
+  EXPECT_EQ(named.size(), 200u) << "each run named once";
+  EXPECT_EQ(std::adjacent_find(named.begin(), named.end()), named.end()) << "no run named twice";
+  EXPECT_EQ(removed, 200) << "each folder counted once, by the cleaner that removed it";
+  for (const auto& f : folders) EXPECT_FALSE(fs::exists(f)) << f;
+  EXPECT_TRUE(fs::is_empty(r.dir)) << "no entry or claim is left";
+}
+
 TEST(RunRegistry, UnreadableEntriesAreDroppedAndReported) {
   Registry r;
   std::ofstream(r.dir / "torn.json") << R"({"run":"torn","domain":7,"launcher_pi)";
