@@ -1,5 +1,6 @@
 #include "core/policy.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
@@ -84,7 +85,17 @@ void ActorCritic::act(const Eigen::Ref<const Matrix>& obs, std::mt19937_64& rng,
 }
 
 void ActorCritic::reset_noise(Eigen::Index batch, std::mt19937_64& rng) {
-  if (spec_.sde) nn::sde_sample_noise<float>(sde_log_std(), batch, rng, noise_);
+  if (!spec_.sde) return;
+  // Drawn from a stream of its own, seeded through splitmix64 from one draw of `rng`: a run
+  // seeds its collector as it seeded this network's initialization (one run seed), and noise
+  // drawn from the same sequence as the first layer's Gaussian weights lines up with them. With
+  // one hidden layer phi is nearly W obs, so E^T phi came out about ||E|| |obs| (z of 15 to 20,
+  // and PPO's ratios overflowed) instead of N(0, sigma^2).
+  std::uint64_t z = rng() + 0x9E3779B97F4A7C15ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  std::mt19937_64 stream(z ^ (z >> 31));
+  nn::sde_sample_noise<float>(sde_log_std(), batch, stream, noise_);
 }
 
 ActorCritic::ActorCritic(PolicySpec spec, nn::Mlp<float> pi, nn::Mlp<float> vf, Vector log_std, ObsNormalizer normalizer)
@@ -108,13 +119,19 @@ ActorCritic ActorCritic::load(io::Reader& in, bool sde) {
   spec.discrete = in.boolean("actor-critic discrete");
   nn::Mlp<float> pi = nn::Mlp<float>::load(in);
   nn::Mlp<float> vf = nn::Mlp<float>::load(in);
-  const std::vector<float> log_std = in.floats("actor-critic log_std", nn::Mlp<float>::kMaxWidth);
-  ObsNormalizer normalizer = ObsNormalizer::load(in);
-  spec.normalize_obs = normalizer.enabled();
   spec.obs_dim = pi.input_size();
   spec.action_dim = pi.output_size();
   spec.hidden.assign(pi.spec().sizes.begin() + 1, pi.spec().sizes.end() - 1);
   spec.activation = pi.spec().hidden;
+  // At most what the networks call for (a gSDE matrix may hold more than kMaxWidth), and never
+  // more than the bytes left hold (the reader checks).
+  const std::size_t most = spec.sde && !spec.hidden.empty()
+                               ? std::max<std::size_t>(nn::Mlp<float>::kMaxWidth,
+                                                       static_cast<std::size_t>(spec.hidden.back()) * spec.action_dim)
+                               : nn::Mlp<float>::kMaxWidth;
+  const std::vector<float> log_std = in.floats("actor-critic log_std", most);
+  ObsNormalizer normalizer = ObsNormalizer::load(in);
+  spec.normalize_obs = normalizer.enabled();
   std::vector<int> value_sizes = pi.spec().sizes;
   value_sizes.back() = 1;
   if (vf.spec().sizes != value_sizes || vf.spec().hidden != pi.spec().hidden ||

@@ -40,6 +40,11 @@ RunConfig read_config(const std::string& path, const std::vector<std::string>& o
   c.policy.normalize_obs = policy.flag("normalize_obs", false);
   c.policy.sde = policy.flag("sde", false);
   c.policy.sde_sample_freq = static_cast<int>(policy.integer("sde_sample_freq", -1, -1, 1 << 30));
+  if (const std::vector<std::string> set = root.overridden();
+      !c.policy.sde && std::find(set.begin(), set.end(), "policy.sde_sample_freq") != set.end()) {
+    throw core::ConfigError(c.path + " (--set policy.sde_sample_freq): policy.sde is false, so policy.sde_sample_freq "
+                            "is not used (set policy.sde=true)");
+  }
   if (c.policy.sde_sample_freq == 0) {
     throw core::ConfigError(c.path + ": policy.sde_sample_freq is 0: steps between noise draws (>= 1), or -1 for "
                             "once a rollout");

@@ -48,7 +48,7 @@ PpoStats Ppo::update(const core::Rollout& r, float progress_remaining) {
   std::vector<int> order(n), mb_actions(mb);
   std::iota(order.begin(), order.end(), 0);
   const bool sde = policy_.spec().sde;
-  Matrix obs(r.obs.rows(), mb), cont_actions, logp, dlogits, dmean, dvalue(1, mb), std, dlog_sigma;
+  Matrix obs(r.obs.rows(), mb), cont_actions, logp, dlogits, dmean, dvalue(1, mb), sigma, dlog_sigma;
   Vector adv(mb), old_logp(mb), ret(mb), old_value(mb), w(mb), ent_w(mb), dlog_std;
   Vector pi_grad(pi.num_params()), vf_grad(vf.num_params()), ls_grad(policy_.log_std().size());
   nn::Mlp<float>::Cache pi_cache, vf_cache;
@@ -95,9 +95,9 @@ PpoStats Ppo::update(const core::Rollout& r, float progress_remaining) {
         new_logp = nn::categorical_log_prob<float>(logp, mb_actions);
         entropy = nn::categorical_entropy<float>(logp);
       } else if (sde) {  // the std of each state from its features (gSDE)
-        nn::sde_std<float>(core::ActorCritic::sde_phi(pi_cache), policy_.sde_log_std(), std);
-        new_logp = nn::gaussian_log_prob_std<float>(out, std, cont_actions);
-        entropy = nn::gaussian_entropy_std<float>(std);
+        nn::sde_std<float>(core::ActorCritic::sde_phi(pi_cache), policy_.sde_log_std(), sigma);
+        new_logp = nn::gaussian_log_prob_std<float>(out, sigma, cont_actions);
+        entropy = nn::gaussian_entropy_std<float>(sigma);
       } else {
         new_logp = nn::gaussian_log_prob<float>(out, policy_.log_std(), cont_actions);
         entropy = Vector::Constant(mb, nn::gaussian_entropy<float>(policy_.log_std()));
@@ -120,10 +120,10 @@ PpoStats Ppo::update(const core::Rollout& r, float progress_remaining) {
         nn::categorical_grad<float>(logp, mb_actions, w, ent_w, dlogits);
         pi.backward(pi_cache, dlogits, pi_grad);
       } else if (sde) {
-        nn::gaussian_grad_std<float>(out, std, cont_actions, w, dmean, dlog_sigma);
+        nn::gaussian_grad_std<float>(out, sigma, cont_actions, w, dmean, dlog_sigma);
         dlog_sigma.array() -= c.ent_coef / mb;  // dH_b/dlog std_jb = 1
         Eigen::Map<Matrix> dL(ls_grad.data(), policy_.sde_features(), policy_.spec().action_dim);
-        nn::sde_log_std_backward<float>(core::ActorCritic::sde_phi(pi_cache), policy_.sde_log_std(), std, dlog_sigma, dL);
+        nn::sde_log_std_backward<float>(core::ActorCritic::sde_phi(pi_cache), policy_.sde_log_std(), sigma, dlog_sigma, dL);
         pi.backward(pi_cache, dmean, pi_grad);
       } else {
         nn::gaussian_grad<float>(out, policy_.log_std(), cont_actions, w, dmean, dlog_std);

@@ -148,28 +148,28 @@ void gaussian_sample(const Mat<Scalar>& mean, const Vec<Scalar>& log_std, std::m
 // special case of one std for every state.
 
 template <class Scalar>
-Vec<Scalar> gaussian_log_prob_std(const Mat<Scalar>& mean, const Mat<Scalar>& std, const Mat<Scalar>& actions) {
+Vec<Scalar> gaussian_log_prob_std(const Mat<Scalar>& mean, const Mat<Scalar>& sigma, const Mat<Scalar>& actions) {
   const Scalar half_log_2pi = Scalar(0.5 * std::log(2 * std::numbers::pi));
-  const auto z = (actions - mean).array() / std.array();
-  Vec<Scalar> out = (-Scalar(0.5) * z.square().colwise().sum() - std.array().log().colwise().sum()).transpose();
+  const auto z = (actions - mean).array() / sigma.array();
+  Vec<Scalar> out = (-Scalar(0.5) * z.square().colwise().sum() - sigma.array().log().colwise().sum()).transpose();
   out.array() -= half_log_2pi * Scalar(mean.rows());
   return out;
 }
 
 // sum_j (log std_j + 0.5 log(2 pi e)) per column.
 template <class Scalar>
-Vec<Scalar> gaussian_entropy_std(const Mat<Scalar>& std) {
-  return (std.array().log().colwise().sum().transpose() +
-          Scalar(0.5 * std::log(2 * std::numbers::pi * std::numbers::e)) * Scalar(std.rows()))
+Vec<Scalar> gaussian_entropy_std(const Mat<Scalar>& sigma) {
+  return (sigma.array().log().colwise().sum().transpose() +
+          Scalar(0.5 * std::log(2 * std::numbers::pi * std::numbers::e)) * Scalar(sigma.rows()))
       .matrix();
 }
 
 // d/dmean and d/dlog(std) (both A x B) of sum_b w_b log pi(a_b | s_b).
 template <class Scalar>
-void gaussian_grad_std(const Mat<Scalar>& mean, const Mat<Scalar>& std, const Mat<Scalar>& actions, const Vec<Scalar>& w,
+void gaussian_grad_std(const Mat<Scalar>& mean, const Mat<Scalar>& sigma, const Mat<Scalar>& actions, const Vec<Scalar>& w,
                        Mat<Scalar>& dmean, Mat<Scalar>& dlog_std) {
-  const Mat<Scalar> z = ((actions - mean).array() / std.array()).matrix();
-  dmean = (z.array() / std.array()).rowwise() * w.transpose().array();
+  const Mat<Scalar> z = ((actions - mean).array() / sigma.array()).matrix();
+  dmean = (z.array() / sigma.array()).rowwise() * w.transpose().array();
   dlog_std = (z.array().square() - Scalar(1)).rowwise() * w.transpose().array();
 }
 
@@ -197,26 +197,26 @@ inline constexpr double kSdeEpsilon = 1e-6;
 
 // std (A x B) from phi (H x B) and L (H x A).
 template <class Scalar>
-void sde_std(const Mat<Scalar>& phi, const Eigen::Ref<const Mat<Scalar>>& log_std, Mat<Scalar>& std) {
-  std.noalias() = (2 * log_std.array()).exp().matrix().transpose() * phi.array().square().matrix();
-  std = (std.array() + Scalar(kSdeEpsilon)).sqrt();
+void sde_std(const Mat<Scalar>& phi, const Eigen::Ref<const Mat<Scalar>>& log_std, Mat<Scalar>& sigma) {
+  sigma.noalias() = (2 * log_std.array()).exp().matrix().transpose() * phi.array().square().matrix();
+  sigma = (sigma.array() + Scalar(kSdeEpsilon)).sqrt();
 }
 
 // Chains d/dlog(std) (A x B) back to L: dL_ij = exp(2 L_ij) sum_b phi_ib^2 dlog_std_jb / std_jb^2.
 template <class Scalar>
-void sde_log_std_backward(const Mat<Scalar>& phi, const Eigen::Ref<const Mat<Scalar>>& log_std, const Mat<Scalar>& std,
+void sde_log_std_backward(const Mat<Scalar>& phi, const Eigen::Ref<const Mat<Scalar>>& log_std, const Mat<Scalar>& sigma,
                           const Mat<Scalar>& dlog_std, Eigen::Ref<Mat<Scalar>> dL) {
-  const Mat<Scalar> scaled = (dlog_std.array() / std.array().square()).matrix();
+  const Mat<Scalar> scaled = (dlog_std.array() / sigma.array().square()).matrix();
   dL.noalias() = phi.array().square().matrix() * scaled.transpose();
   dL.array() *= (2 * log_std.array()).exp();
 }
 
 // The forward: the change of log(std) (A x B) along a direction V (H x A) of L.
 template <class Scalar>
-void sde_log_std_jvp(const Mat<Scalar>& phi, const Eigen::Ref<const Mat<Scalar>>& log_std, const Mat<Scalar>& std,
+void sde_log_std_jvp(const Mat<Scalar>& phi, const Eigen::Ref<const Mat<Scalar>>& log_std, const Mat<Scalar>& sigma,
                      const Eigen::Ref<const Mat<Scalar>>& v, Mat<Scalar>& out) {
   out.noalias() = (v.array() * (2 * log_std.array()).exp()).matrix().transpose() * phi.array().square().matrix();
-  out.array() /= std.array().square();
+  out.array() /= sigma.array().square();
 }
 
 // Draws each column of `noise` (H*A x batch) as an H x A matrix (column-major) of N(0, exp(L)^2).
@@ -224,10 +224,11 @@ template <class Scalar>
 void sde_sample_noise(const Eigen::Ref<const Mat<Scalar>>& log_std, Eigen::Index batch, std::mt19937_64& rng,
                       Mat<Scalar>& noise) {
   std::normal_distribution<double> normal(0.0, 1.0);
+  const Eigen::Index h = log_std.rows();
   noise.resize(log_std.size(), batch);
   for (Eigen::Index b = 0; b < batch; ++b) {
     for (Eigen::Index k = 0; k < log_std.size(); ++k) {
-      noise(k, b) = std::exp(log_std.data()[k]) * static_cast<Scalar>(normal(rng));
+      noise(k, b) = std::exp(log_std(k % h, k / h)) * static_cast<Scalar>(normal(rng));
     }
   }
 }

@@ -223,8 +223,10 @@
          died checks that port's health for healthy_check_timeout_ms (1 s) first. The launcher's
          supervisor loop paid that second when an actor was SIGKILLed (its Roster went to the
          dead actor's port) and Ctrl-C waited for it: fleet_evaluation-off-loop took 0.96 s to
-         obey in 3 of 35 runs under load, in none of 30 since. Status and Control are small
-         and rare; the participant's own thread sends them. -->
+         obey in 3 of 35 runs under load, in none of 30 since. The participant's one sending
+         thread then waits instead, and a second write to a writer it is stuck on (the Roster
+         of the restart, half a second later; the replay's ReplayProgress, which shares this
+         profile) still waits for the rest of that second: a mitigation, not a cure. -->
     <data_writer profile_name="ddsrl.status.writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
       <qos>

@@ -210,9 +210,10 @@ def test_presets_by_name_and_config_errors(run, tmp_path):
     (["policy.sde=true"], "policy.sde (gSDE) needs a box action space (CartPole-v1)"),
     (["policy.sde=true", "algorithm=a2c"], "policy.sde: gSDE exploration is built for ppo (without ppo.vtrace) only, not a2c"),
     (["policy.sde=true", "ppo.vtrace=true"], "built for ppo (without ppo.vtrace) only, not ppo with ppo.vtrace"),
-    (["policy.sde_sample_freq=0"], "policy.sde_sample_freq is 0: steps between noise draws"),
+    (["policy.sde=true", "policy.sde_sample_freq=0"], "policy.sde_sample_freq is 0: steps between noise draws"),
+    (["policy.sde_sample_freq=4"], "(--set policy.sde_sample_freq): policy.sde is false, so policy.sde_sample_freq is not used"),
 ], ids=["bad-value", "inside-a-set-mapping", "unknown-key", "other-algorithm", "other-algorithm-after-switch",
-        "sde-discrete", "sde-other-algorithm", "sde-vtrace", "sde-freq-0"])
+        "sde-discrete", "sde-other-algorithm", "sde-vtrace", "sde-freq-0", "sde-freq-without-sde"])
 def test_set_errors_name_the_override(run, tmp_path, preset, sets, expected):
     r = run(["train", preset, "--run-dir", str(tmp_path / "x"), *[a for s in sets for a in ("--set", s)]])
     assert r.returncode != 0 and expected in r.stderr, r.stderr[-500:]

@@ -117,3 +117,22 @@ TEST(Sde, PpoTrainsTheLogStdMatrix) {
   // Every entry of L moves: each feature's noise scale is trained, not one shared scale.
   EXPECT_GT((policy.log_std() - before).cwiseAbs().minCoeff(), 1e-5f);
 }
+// A run seeds its collector with the seed that initialized the network. The noise must not be
+// drawn from that same sequence: with one hidden layer phi is nearly W obs, and noise equal to
+// W's own Gaussian draws gave actions 15 to 20 std from the mean (PPO's ratios then overflowed).
+TEST(Sde, NoiseIsIndependentOfTheNetworksInitialization) {
+  for (int envs : {1, 4}) {
+    auto env = envs::make_vector_env("Pendulum-v1", envs);
+    core::PolicySpec spec = pendulum_spec({512}, 4);
+    spec.init_log_std = 0.0f;
+    core::ActorCritic policy(spec, 1);
+    actor::RolloutCollector collector(*env, policy, 512, 1);  // the same seed, as `ddsrl train` does
+    core::Rollout r;
+    collector.collect(r);
+    Matrix mean, phi, std;
+    head(policy, r.obs, mean, phi, std);
+    const Vector z = ((r.continuous_actions - mean).array() / std.array()).row(0).transpose();
+    EXPECT_NEAR(z.squaredNorm() / static_cast<double>(z.size()), 1.0, 0.3) << envs << " envs";
+    EXPECT_LT(z.cwiseAbs().maxCoeff(), 6.0f) << envs << " envs";
+  }
+}
