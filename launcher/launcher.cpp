@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -23,8 +24,10 @@
 #include "core/dds/node.hpp"
 #include "core/dds/wire.hpp"
 #include "core/data_files.hpp"
+#include "core/io/snapshot_store.hpp"
 #include "core/log.hpp"
 #include "core/policy_file.hpp"
+#include "core/quoted.hpp"
 #include "core/signals.hpp"
 #include "evaluation/evaluator.hpp"
 #include "experiment/progress_line.hpp"
@@ -37,6 +40,7 @@
 #include "launcher/shm_cleanup.hpp"
 #include "launcher/stop_rule.hpp"
 #include "launcher/supervisor.hpp"
+#include "learner/learner_snapshot.hpp"
 
 namespace ddsrl::launcher {
 namespace {
@@ -240,6 +244,7 @@ class Launcher {
     if (const std::string why = core::dds::run_name_problem(fleet_.run); !why.empty()) throw core::ConfigError(why);
     o_.config = (dir / "config.yaml").string();
     c_ = experiment::read_config(o_.config, {});
+    refuse_misfit_learner_snapshots(dir);
     folder_ = RunFolder::reopen(dir);
     const auto last = experiment::last_csv_row(dir, "metrics.csv");
     const auto value = [&](const char* name) { return last.count(name) ? last.at(name) : 0.0; };
@@ -253,6 +258,40 @@ class Launcher {
     // Incarnations past the last run's: the processes' Status of both can never be mixed.
     first_incarnation_ = static_cast<std::uint32_t>(std::time(nullptr) % 1000000) * 1000;
     log::info() << "resuming run " << fleet_.run << " at " << value("env_steps") << " env steps";
+  }
+
+  // A learner that restores no snapshot starts afresh: after a crash the best it can do, but
+  // on a resume a silent restart of the training. So a resume is refused when a learner's
+  // snapshots hold another model than the run's config.yaml makes (the file edited since the
+  // run began: another network, policy.sde, another algorithm). Snapshots that do not verify
+  // are the learner's to skip, as after a crash; none at all (killed before the first) is a
+  // fresh start either way.
+  void refuse_misfit_learner_snapshots(const fs::path& dir) const {
+    const core::ModelLayout want = experiment::make_model(c_, experiment::problem(c_), c_.seed)->layout();
+    struct Misfit : std::runtime_error {
+      using std::runtime_error::runtime_error;
+    };
+    for (int k = 0; k < c_.fleet.learners; ++k) {
+      core::io::SnapshotStore store(dir / "snapshots", k == 0 ? "learner" : "learner" + std::to_string(k));
+      if (store.list().empty()) continue;
+      std::vector<core::io::SnapshotStore::Skipped> skipped;
+      bool misfit = false;
+      const auto loaded = store.load_newest(learner::kLearnerSnapshotKind, [&](const core::io::SnapshotFile& f) {
+        core::io::Reader in = f.section("model");
+        const core::ModelLayout have = core::read_model(in)->layout();
+        if (have.hash() != want.hash()) {
+          misfit = true;
+          throw Misfit("it holds a model " + have.describe() + ", config.yaml makes " + want.describe());
+        }
+      }, &skipped);
+      if (!loaded && misfit) {
+        const auto it = std::find_if(skipped.begin(), skipped.end(),
+                                     [](const auto& k) { return k.reason.rfind("it holds a model", 0) == 0; });
+        throw core::ConfigError(dir.string() + ": learner " + std::to_string(k) + "'s snapshots do not fit the run's " +
+                                "config.yaml (" + core::quoted(it->file, 200) + ": " + it->reason +
+                                "): resumed, it would start training afresh (was config.yaml edited?)");
+      }
+    }
   }
 
   void say(const std::string& line) { log::info() << line; }

@@ -112,6 +112,25 @@ def test_resume(launch, fleet, ddsrl, wait_for):
     wait_for(lambda: not f.pids((b"replay", b"learner", b"actor", b"launch")), 30, "every process of the run gone")
     rows = f.metrics()
     steps_before, version_before = steps(f), max(policy_versions(f))
+    # config.yaml edited to another network: the learner's snapshots no longer fit, and the
+    # resume that would start its training afresh is refused, touching nothing.
+    config = os.path.join(f.dir, "config.yaml")
+    with open(config) as file:
+        text = file.read()
+    assert "hidden: [64, 64]" in text, text
+    with open(config, "w") as file:
+        file.write(text.replace("hidden: [64, 64]", "hidden: [32, 32]"))
+    metrics_before = open(os.path.join(f.dir, "metrics.csv")).read()
+    edited = subprocess.run([ddsrl, "launch", "--resume", f.dir], capture_output=True, text=True, timeout=60)
+    assert edited.returncode == 1 and "snapshots do not fit the run's config.yaml" in edited.stderr \
+        and "would start training afresh" in edited.stderr, (edited.returncode, edited.stderr[-800:])
+    assert open(os.path.join(f.dir, "metrics.csv")).read() == metrics_before, "the refused resume wrote nothing"
+    # Still, as every launch does first, it cleaned the dead run (or a concurrent test's launch
+    # did: one cleaner takes each): its registry entry and Fast DDS files are gone.
+    wait_for(lambda: not [n for n in os.listdir("/dev/shm/ddsrl-runs") if n.startswith(f.run + ".json")], 30,
+             "the dead run's registry entry removed with its Fast DDS files")
+    with open(config, "w") as file:
+        file.write(text)
     r = resumed(ddsrl, f)
     fleet.append(r)
     code = r.finish(300)
@@ -143,7 +162,6 @@ def test_resume(launch, fleet, ddsrl, wait_for):
     assert r.summary["policy_version"] > version_before, (version_before, r.summary["policy_version"])
     line = restored_lines(f.dir)
     assert line and "running as epoch 1" in line[-1], f"the learner restored its snapshot: {line}"
-    assert "removed" in r.stderr() and "dead runs" in r.stderr(), "the dead run's Fast DDS files were removed"
 
 
 def torn_files(folder):
