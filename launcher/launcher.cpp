@@ -122,6 +122,7 @@ class Launcher {
     }
     problem_ = experiment::problem(c_);
     model_ = experiment::make_model(c_, problem_, 0);
+    if (!o_.resume.empty()) refuse_misfit_learner_snapshots(folder_->dir(), model_->layout());
     evaluator_ = std::make_unique<evaluation::Evaluator>(c_.env_id, c_.env_options, c_.eval_episodes, c_.seed + 1000);
     progress_ = std::make_unique<experiment::ProgressLine>(static_cast<double>(c_.stop_env_steps), c_.stop_seconds);
     // In the registry before the first participant exists: killed before it notes a file, the
@@ -244,7 +245,6 @@ class Launcher {
     if (const std::string why = core::dds::run_name_problem(fleet_.run); !why.empty()) throw core::ConfigError(why);
     o_.config = (dir / "config.yaml").string();
     c_ = experiment::read_config(o_.config, {});
-    refuse_misfit_learner_snapshots(dir);
     folder_ = RunFolder::reopen(dir);
     const auto last = experiment::last_csv_row(dir, "metrics.csv");
     const auto value = [&](const char* name) { return last.count(name) ? last.at(name) : 0.0; };
@@ -266,29 +266,24 @@ class Launcher {
   // run began: another network, policy.sde, another algorithm). Snapshots that do not verify
   // are the learner's to skip, as after a crash; none at all (killed before the first) is a
   // fresh start either way.
-  void refuse_misfit_learner_snapshots(const fs::path& dir) const {
-    const core::ModelLayout want = experiment::make_model(c_, experiment::problem(c_), c_.seed)->layout();
-    struct Misfit : std::runtime_error {
-      using std::runtime_error::runtime_error;
-    };
+  void refuse_misfit_learner_snapshots(const fs::path& dir, const core::ModelLayout& want) const {
+    static constexpr std::string_view kMisfit = "it holds a model ";
     for (int k = 0; k < c_.fleet.learners; ++k) {
       core::io::SnapshotStore store(dir / "snapshots", k == 0 ? "learner" : "learner" + std::to_string(k));
       if (store.list().empty()) continue;
       std::vector<core::io::SnapshotStore::Skipped> skipped;
-      bool misfit = false;
       const auto loaded = store.load_newest(learner::kLearnerSnapshotKind, [&](const core::io::SnapshotFile& f) {
         core::io::Reader in = f.section("model");
         const core::ModelLayout have = core::read_model(in)->layout();
         if (have.hash() != want.hash()) {
-          misfit = true;
-          throw Misfit("it holds a model " + have.describe() + ", config.yaml makes " + want.describe());
+          throw std::runtime_error(std::string(kMisfit) + have.describe() + ", config.yaml makes " + want.describe());
         }
       }, &skipped);
-      if (!loaded && misfit) {
-        const auto it = std::find_if(skipped.begin(), skipped.end(),
-                                     [](const auto& k) { return k.reason.rfind("it holds a model", 0) == 0; });
+      const auto misfit = std::find_if(skipped.begin(), skipped.end(),
+                                       [](const auto& s) { return s.reason.rfind(kMisfit, 0) == 0; });
+      if (!loaded && misfit != skipped.end()) {
         throw core::ConfigError(dir.string() + ": learner " + std::to_string(k) + "'s snapshots do not fit the run's " +
-                                "config.yaml (" + core::quoted(it->file, 200) + ": " + it->reason +
+                                "config.yaml (" + core::quoted(misfit->file, 200) + ": " + misfit->reason +
                                 "): resumed, it would start training afresh (was config.yaml edited?)");
       }
     }

@@ -7,7 +7,6 @@
 #include <cctype>
 #include <cerrno>
 #include <cstdio>
-#include <cstring>
 #include <cmath>
 #include <limits>
 
@@ -113,12 +112,12 @@ double started_at(long long start_ticks) {
 // A cleaner renames a dead run's entry NAME.json to NAME.json.cleaning-PID before it removes
 // the run's files. Such a name whose cleaner is gone (killed mid-way) is a dead run's entry
 // still to clean.
-constexpr const char* kClaimInfix = ".cleaning-";
+constexpr std::string_view kEntry = ".json", kClaimInfix = ".cleaning-";
 
 bool abandoned_claim(const std::string& name) {
-  const std::size_t at = name.rfind(std::string(".json") + kClaimInfix);
+  const std::size_t at = name.rfind(std::string(kEntry) + std::string(kClaimInfix));
   if (at == std::string::npos) return false;
-  const std::string pid = name.substr(at + 5 + std::strlen(kClaimInfix));
+  const std::string pid = name.substr(at + kEntry.size() + kClaimInfix.size());
   if (pid.empty() || pid.size() > 9 || pid.find_first_not_of("0123456789") != std::string::npos) return false;
   return ::kill(static_cast<pid_t>(std::stol(pid)), 0) != 0 && errno == ESRCH;
 }
@@ -140,7 +139,7 @@ RunRegistry::Cleaned RunRegistry::clean_dead_runs() const {
   std::set<std::string> named;  // by any readable entry, alive or dead
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(folder_, ec)) {
-    if (e.path().extension() != ".json" && !abandoned_claim(e.path().filename().string())) continue;
+    if (e.path().extension() != kEntry && !abandoned_claim(e.path().filename().string())) continue;
     try {
       // Not opened unless a plain file: a FIFO planted here would block the read for good.
       std::error_code type_ec;
@@ -179,7 +178,8 @@ RunRegistry::Cleaned RunRegistry::clean_dead_runs() const {
     // Claimed first, by one rename: of two cleaners at once (a `ddsrl clean` and a starting
     // launcher's), one takes the run and the other skips it, so that each dead run is cleaned,
     // counted and named once (two at once had one count a folder the other removed as 0).
-    const fs::path claimed = r.entry.string().substr(0, r.entry.string().rfind(".json") + 5) + kClaimInfix +
+    const std::string entry = r.entry.string();
+    const fs::path claimed = entry.substr(0, entry.rfind(kEntry) + kEntry.size()) + std::string(kClaimInfix) +
                              std::to_string(::getpid());
     if (claimed != r.entry && ::rename(r.entry.c_str(), claimed.c_str()) != 0) continue;
     cleaned.files += remove_abandoned_fastdds_files(r.files, r.domain);
