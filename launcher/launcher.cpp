@@ -267,7 +267,7 @@ class Launcher {
   // are the learner's to skip, as after a crash; none at all (killed before the first) is a
   // fresh start either way.
   void refuse_misfit_learner_snapshots(const fs::path& dir, const core::ModelLayout& want) const {
-    static constexpr std::string_view kMisfit = "it holds a model ";
+    static constexpr std::string_view kMisfit = "it holds ";
     for (int k = 0; k < c_.fleet.learners; ++k) {
       core::io::SnapshotStore store(dir / "snapshots", k == 0 ? "learner" : "learner" + std::to_string(k));
       if (store.list().empty()) continue;
@@ -276,7 +276,15 @@ class Launcher {
         core::io::Reader in = f.section("model");
         const core::ModelLayout have = core::read_model(in)->layout();
         if (have.hash() != want.hash()) {
-          throw std::runtime_error(std::string(kMisfit) + have.describe() + ", config.yaml makes " + want.describe());
+          throw std::runtime_error(std::string(kMisfit) + "a model " + have.describe() + ", config.yaml makes " +
+                                   want.describe());
+        }
+        // And the state of the run's algorithm (another one's of the same model, e.g. ppo's
+        // for a2c, is of no use to it either: learner::write_state_header puts its name first).
+        core::io::Reader state = f.section("learner");
+        if (const std::string name = state.string("learner algorithm", 64); name != c_.algorithm_name) {
+          throw std::runtime_error(std::string(kMisfit) + "the state of a " + core::quoted(name, 64) +
+                                   " learner, config.yaml runs " + c_.algorithm_name);
         }
       }, &skipped);
       const auto misfit = std::find_if(skipped.begin(), skipped.end(),

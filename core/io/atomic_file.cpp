@@ -122,7 +122,10 @@ void write_file_atomic(const std::filesystem::path& path, std::span<const std::u
 }
 
 std::vector<std::uint8_t> read_file(const std::filesystem::path& path, std::uint64_t max_bytes) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: a FIFO planted in a file's place (a snapshot, a policy) would block the open
+  // until a writer came; this way it is refused below as not a regular file. Reads of a
+  // regular file never block anyway.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) throw system_error("cannot be read", path, errno);
   std::vector<std::uint8_t> bytes;
   try {

@@ -2,6 +2,7 @@
 // every flipped byte, wrong magic, version, kind, huge lengths), atomic writes with the crash
 // hook, and the store that falls back to the previous snapshot.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -322,6 +323,8 @@ TEST(AtomicFile, WritesReadsAndReplaces) {
   for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename(), "x.bin") << "no temporary left";
   EXPECT_NE(message_of([&] { read_file(dir / "missing"); }).find("cannot be read"), std::string::npos);
   EXPECT_NE(message_of([&] { read_file(dir); }).find("not a regular file"), std::string::npos);
+  ASSERT_EQ(::mkfifo((dir / "fifo").c_str(), 0600), 0);  // never opened for writing: a blocking open waits for good
+  EXPECT_NE(message_of([&] { read_file(dir / "fifo"); }).find("not a regular file"), std::string::npos);
   EXPECT_NE(message_of([&] { read_file(p, 10); }).find("more than the 10 allowed"), std::string::npos);
   EXPECT_THROW(write_file_atomic(dir / "no" / "such" / "folder.bin", a), std::runtime_error);
   long pid = 0;

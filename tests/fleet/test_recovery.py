@@ -125,6 +125,14 @@ def test_resume(launch, fleet, ddsrl, wait_for):
     assert edited.returncode == 1 and "snapshots do not fit the run's config.yaml" in edited.stderr \
         and "would start training afresh" in edited.stderr, (edited.returncode, edited.stderr[-800:])
     assert open(os.path.join(f.dir, "metrics.csv")).read() == metrics_before, "the refused resume wrote nothing"
+    # Another algorithm of the same model (ppo's state is of no use to a2c): refused alike.
+    with open(config, "w") as file:
+        file.write(text.replace("algorithm: ppo", "algorithm: a2c"))
+    assert "algorithm: ppo" in text, text
+    other = subprocess.run([ddsrl, "launch", "--resume", f.dir], capture_output=True, text=True, timeout=60)
+    assert other.returncode == 1 and "the state of a ppo learner, config.yaml runs a2c" in other.stderr, \
+        (other.returncode, other.stderr[-800:])
+    assert open(os.path.join(f.dir, "metrics.csv")).read() == metrics_before, "the refused resume wrote nothing"
     # Still, as every launch does first, it cleaned the dead run (or a concurrent test's launch
     # did: one cleaner takes each): its registry entry and Fast DDS files are gone.
     wait_for(lambda: not [n for n in os.listdir("/dev/shm/ddsrl-runs") if n.startswith(f.run + ".json")], 30,
